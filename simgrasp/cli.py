@@ -1,0 +1,59 @@
+"""Command-line entry point: ``simgrasp <command> ...``.
+
+Each command lives in ``simgrasp/commands/<name>.py`` and exposes
+``register(subparsers)`` which adds its parser and sets ``func``.  Command
+modules import heavy libraries (torch, mujoco) inside their ``run`` functions
+so that ``simgrasp --help`` stays fast.
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from simgrasp.errors import SimgraspError
+
+COMMANDS = {
+    "trial": "simgrasp.commands.trial",
+    "objects": "simgrasp.commands.objects",
+    "dataset": "simgrasp.commands.dataset",
+    "train": "simgrasp.commands.train",
+    "eval": "simgrasp.commands.evaluate",
+    "latency": "simgrasp.commands.latency",
+    "bench": "simgrasp.commands.bench",
+}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="simgrasp", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name, module in COMMANDS.items():
+        try:
+            mod = importlib.import_module(module)
+        except ModuleNotFoundError as exc:
+            if exc.name != module:
+                raise
+            continue  # command not built yet
+        mod.register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 2
+    try:
+        rc = args.func(args)
+    except SimgraspError as exc:
+        print(f"simgrasp {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"simgrasp {args.command}: interrupted", file=sys.stderr)
+        return 130
+    return int(rc or 0)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,57 @@
+"""The record of one executed grasp, computed from the physics."""
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+
+@dataclass
+class Outcome:
+    """What happened in one trial.  JSON-serialisable through :meth:`to_dict`.
+
+    ``success``: the target is at least 10 cm above the table at the end of the
+    hold and was not damaged.  ``collision``: hand or fingers touched a
+    non-target object between pre-grasp and the end of closing (table contact
+    is ``table_contact``).  ``drop``: the object rose with the gripper, then
+    fell.  ``damage``: a contact force on an object with a fragility limit went
+    over it.  ``ik_failure``: no joint solution for a waypoint, or the grasp was
+    invalid (see ``error``).  ``sim_error``: NaN or instability, caught.
+    """
+
+    success: bool = False
+    collision: bool = False
+    table_contact: bool = False
+    drop: bool = False
+    damage: bool = False
+    ik_failure: bool = False
+    sim_error: bool = False
+    error: str | None = None
+    target: str | None = None
+    peak_squeeze_force: float = 0.0
+    final_width: float = 0.0
+    lift_height: float = 0.0
+    sim_time: float = 0.0
+    wall_time: float = 0.0
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def status(self) -> str:
+        """One word for tables: success, sim_error, ik_failure, damage, drop, collision or miss."""
+        for name in ("success", "sim_error", "ik_failure", "damage", "drop", "collision"):
+            if getattr(self, name):
+                return name
+        return "miss"
+
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        for k, v in list(d.items()):
+            if isinstance(v, float):
+                d[k] = None if not math.isfinite(v) else round(v, 6)
+        d["status"] = self.status
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> "Outcome":
+        names = set(cls.__dataclass_fields__)
+        return cls(**{k: v for k, v in d.items() if k in names})
