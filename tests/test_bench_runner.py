@@ -1,0 +1,58 @@
+"""The trial runner: resumable, order-independent, crash-tolerant."""
+import json
+
+from simgrasp.bench.runner import TrialSpec, derive_seed, read_results, run_trials
+
+
+def _square(spec: TrialSpec) -> dict:
+    if spec.params.get("boom"):
+        raise RuntimeError("simulated blow-up")
+    return {"success": spec.seed % 2 == 0, "value": spec.seed * spec.seed}
+
+
+def _specs(n: int, boom: int | None = None) -> list[TrialSpec]:
+    return [TrialSpec(f"t{i:03d}", derive_seed(7, i), {"boom": i == boom}) for i in range(n)]
+
+
+def _strip(recs):
+    return [{k: v for k, v in r.items() if k != "wall_time"} for r in recs]
+
+
+def test_derive_seed_is_stable_and_distinct():
+    assert derive_seed(0, "a", 1) == derive_seed(0, "a", 1)
+    assert derive_seed(0, "a", 1) != derive_seed(0, "a", 2)
+    assert derive_seed(0, "a", 1) != derive_seed(1, "a", 1)
+
+
+def test_resume_skips_finished_and_ignores_truncated_line(tmp_path):
+    out = tmp_path / "trials.jsonl"
+    specs = _specs(6)
+    first = run_trials(specs[:3], _square, out, progress=False)
+    with out.open("a") as fh:
+        fh.write('{"id": "t003", "succ')  # a run killed mid-write
+    calls = []
+
+    def counting(spec):
+        calls.append(spec.id)
+        return _square(spec)
+
+    full = run_trials(specs, counting, out, progress=False)
+    assert calls == ["t003", "t004", "t005"]
+    assert _strip(full[:3]) == _strip(first)
+    assert [r["id"] for r in read_results(out).values()] == [s.id for s in specs]
+
+
+def test_same_results_file_for_any_worker_count(tmp_path):
+    specs = _specs(8)
+    a, b = tmp_path / "a.jsonl", tmp_path / "b.jsonl"
+    run_trials(specs, _square, a, workers=1, progress=False)
+    run_trials(specs, _square, b, workers=2, progress=False)
+    la = [json.loads(x) for x in a.read_text().splitlines()]
+    lb = [json.loads(x) for x in b.read_text().splitlines()]
+    assert _strip(la) == _strip(lb)
+
+
+def test_crashing_trial_is_recorded_not_fatal(tmp_path):
+    res = run_trials(_specs(3, boom=1), _square, tmp_path / "t.jsonl", progress=False)
+    assert res[1]["sim_error"] is True and "simulated blow-up" in res[1]["error"]
+    assert res[0]["value"] == res[0]["seed"] ** 2 and not res[2].get("sim_error")
