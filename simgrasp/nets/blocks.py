@@ -1,0 +1,111 @@
+"""Layers shared by the pixel-wise grasp networks (EDINet, GG-CNN, GR-ConvNet).
+
+Every network returns the same four maps at input resolution, as a dict
+``{"q", "cos", "sin", "width"}`` of (B, 1, H, W) tensors:
+
+- ``q``: grasp quality, target 1 inside the grasp regions, 0 elsewhere;
+- ``cos`` / ``sin``: cos 2phi and sin 2phi of the jaw-opening angle;
+- ``width``: the opening width in pixels divided by the preprocessing's
+  ``width_scale`` (so in [0, 1] for widths up to that scale).
+
+``heads="bounded"`` squashes them into their target ranges (sigmoid for q and
+width, tanh for cos/sin) so that every model's raw output can be decoded the
+same way; ``heads="linear"`` leaves them linear, as in the published GG-CNN
+and GR-ConvNet code.
+"""
+from __future__ import annotations
+
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+MAP_NAMES = ("q", "cos", "sin", "width")
+HEAD_MODES = ("bounded", "linear")
+
+
+class ConvBlock(nn.Sequential):
+    """conv -> batch norm -> ReLU (the paper's convblock)."""
+
+    def __init__(self, cin: int, cout: int, k: int = 3, stride: int = 1, padding: int | None = None):
+        padding = k // 2 if padding is None else padding
+        super().__init__(
+            nn.Conv2d(cin, cout, k, stride=stride, padding=padding, bias=False),
+            nn.BatchNorm2d(cout),
+            nn.ReLU(inplace=True),
+        )
+
+
+class DeconvBlock(nn.Sequential):
+    """transposed conv -> batch norm -> ReLU (the paper's deconvblock).
+
+    With ``stride=2`` (kernel 4, padding 1) it doubles the resolution exactly;
+    with ``stride=1`` (kernel 3, padding 1) it keeps it.
+    """
+
+    def __init__(self, cin: int, cout: int, stride: int = 2):
+        k, pad = (4, 1) if stride == 2 else (3, 1)
+        super().__init__(
+            nn.ConvTranspose2d(cin, cout, k, stride=stride, padding=pad, bias=False),
+            nn.BatchNorm2d(cout),
+            nn.ReLU(inplace=True),
+        )
+
+
+class ResidualBlock(nn.Module):
+    """Two 3x3 conv + BN with an identity shortcut (as in GR-ConvNet and ResNet).
+
+    The published GR-ConvNet block applies no ReLU after the sum; ``post_relu``
+    adds the ResNet one (EDINet uses it).
+    """
+
+    def __init__(self, channels: int, post_relu: bool = False):
+        super().__init__()
+        self.conv1 = nn.Conv2d(channels, channels, 3, padding=1)
+        self.bn1 = nn.BatchNorm2d(channels)
+        self.conv2 = nn.Conv2d(channels, channels, 3, padding=1)
+        self.bn2 = nn.BatchNorm2d(channels)
+        self.post_relu = post_relu
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        y = F.relu(self.bn1(self.conv1(x)))
+        y = self.bn2(self.conv2(y)) + x
+        return F.relu(y) if self.post_relu else y
+
+
+class GraspHeads(nn.Module):
+    """Four single-channel conv heads: q, cos 2phi, sin 2phi, width."""
+
+    def __init__(self, cin: int, k: int = 1, mode: str = "bounded"):
+        super().__init__()
+        if mode not in HEAD_MODES:
+            raise ValueError(f"heads must be one of {HEAD_MODES}, got {mode!r}")
+        self.mode = mode
+        self.q = nn.Conv2d(cin, 1, k)
+        self.cos = nn.Conv2d(cin, 1, k)
+        self.sin = nn.Conv2d(cin, 1, k)
+        self.width = nn.Conv2d(cin, 1, k)
+
+    def forward(self, x: torch.Tensor) -> dict[str, torch.Tensor]:
+        q, c, s, w = self.q(x), self.cos(x), self.sin(x), self.width(x)
+        if self.mode == "bounded":
+            q, c, s, w = torch.sigmoid(q), torch.tanh(c), torch.tanh(s), torch.sigmoid(w)
+        return {"q": q, "cos": c, "sin": s, "width": w}
+
+
+def fit_to(x: torch.Tensor, size: tuple[int, int]) -> torch.Tensor:
+    """Crop (top-left aligned) or pad a map to ``size``.
+
+    The transposed-conv stacks of GG-CNN and GR-ConvNet reproduce their input
+    size only for some sizes (GG-CNN: 300); output pixel i still lies over
+    input pixel i, so the surplus is at the bottom/right and is cropped there.
+    """
+    h, w = size
+    x = x[..., :h, :w]
+    ph, pw = h - x.shape[-2], w - x.shape[-1]
+    if ph > 0 or pw > 0:
+        x = F.pad(x, (0, max(pw, 0), 0, max(ph, 0)), mode="replicate")
+    return x
+
+
+def count_parameters(model: nn.Module) -> int:
+    return sum(p.numel() for p in model.parameters())

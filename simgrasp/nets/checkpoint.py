@@ -1,0 +1,144 @@
+"""Checkpoints: a ``state_dict`` plus the configs needed to rebuild and feed the model.
+
+Never a pickled module (those break when code moves): a checkpoint is a
+dict of plain Python values and tensors, read back with
+``torch.load(weights_only=True)``.  Contents:
+
+- ``model``: :class:`~simgrasp.nets.registry.ModelConfig` dict (architecture,
+  ablation variant, input mode and so input channels, heads);
+- ``input_size``: the side of the square network input, px;
+- ``preprocess``: the ``PreprocessConfig`` dict (input mode, size, crop,
+  depth normalisation, ``width_scale``) -- inference must use exactly this;
+- ``target``: the target-map config used in training (grasp-region share etc.);
+- ``provenance``: dataset, seed, split, training command, epochs, wall time,
+  metrics -- free-form but JSON-friendly;
+- ``state_dict``: the weights;
+- ``training`` (optional, in ``last.pt``): optimizer/scheduler state, epoch and
+  RNG states so that a run can resume.
+"""
+from __future__ import annotations
+
+import os
+import pickle
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import torch
+from torch import nn
+
+from simgrasp.errors import SimgraspError
+from simgrasp.nets.registry import ModelConfig, build_model
+
+FORMAT = "simgrasp-grasp-net"
+VERSION = 1
+
+
+@dataclass
+class Checkpoint:
+    model: ModelConfig
+    input_size: int
+    preprocess: dict
+    state_dict: dict
+    target: dict = field(default_factory=dict)
+    provenance: dict = field(default_factory=dict)
+    training: dict | None = None
+    path: Path | None = None
+
+    def to_dict(self) -> dict:
+        d = {
+            "format": FORMAT,
+            "version": VERSION,
+            "model": self.model.to_dict(),
+            "input_size": int(self.input_size),
+            "preprocess": dict(self.preprocess),
+            "target": dict(self.target),
+            "provenance": dict(self.provenance),
+            "state_dict": self.state_dict,
+        }
+        if self.training is not None:
+            d["training"] = self.training
+        return d
+
+    def build(self) -> nn.Module:
+        """The network with these weights, in eval mode."""
+        net = build_model(self.model)
+        load_weights(net, self.state_dict, source=self.path)
+        return net.eval()
+
+    def check(self, model: str | None = None, input_mode: str | None = None, input_size: int | None = None) -> None:
+        """Raise SimgraspError unless the checkpoint is for this model / input."""
+        src = self.path or "checkpoint"
+        if model is not None and model != self.model.name:
+            raise SimgraspError(f"{src} holds a {self.model.name} network, not {model}")
+        if input_mode is not None and input_mode != self.model.input_mode:
+            raise SimgraspError(
+                f"{src} was trained on {self.model.input_mode!r} input, not {input_mode!r}"
+            )
+        if input_size is not None and int(input_size) != self.input_size:
+            raise SimgraspError(f"{src} was trained at {self.input_size} px input, not {input_size}")
+
+
+def save_checkpoint(path: str | Path, ckpt: Checkpoint) -> Path:
+    """Write atomically (tmp file + rename) so an interrupted run never leaves half a file."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    torch.save(ckpt.to_dict(), tmp)
+    os.replace(tmp, path)
+    return path
+
+
+def load_checkpoint(path: str | Path) -> Checkpoint:
+    path = Path(path)
+    if not path.is_file():
+        raise SimgraspError(f"checkpoint not found: {path}")
+    try:
+        d = torch.load(path, map_location="cpu", weights_only=True)
+    except pickle.UnpicklingError as exc:
+        raise SimgraspError(
+            f"{path}: not a simgrasp checkpoint (it holds pickled objects, not a state_dict + config): "
+            f"{str(exc).splitlines()[0]}"
+        ) from None
+    except Exception as exc:  # truncated or foreign file
+        raise SimgraspError(f"{path}: cannot read checkpoint ({type(exc).__name__}: {exc})") from None
+    if not isinstance(d, dict) or d.get("format") != FORMAT:
+        raise SimgraspError(f"{path}: not a simgrasp checkpoint (no '{FORMAT}' format tag)")
+    if d.get("version", 0) > VERSION:
+        raise SimgraspError(f"{path}: checkpoint version {d['version']} is newer than this simgrasp ({VERSION})")
+    try:
+        return Checkpoint(
+            model=ModelConfig.from_dict(d["model"]),
+            input_size=int(d["input_size"]),
+            preprocess=d["preprocess"],
+            state_dict=d["state_dict"],
+            target=d.get("target", {}),
+            provenance=d.get("provenance", {}),
+            training=d.get("training"),
+            path=path,
+        )
+    except KeyError as exc:
+        raise SimgraspError(f"{path}: checkpoint lacks {exc}") from None
+
+
+def load_weights(net: nn.Module, state_dict: dict, source: object = "checkpoint") -> None:
+    """``net.load_state_dict`` with a one-line SimgraspError when the shapes or keys differ."""
+    own = net.state_dict()
+    missing = [k for k in own if k not in state_dict]
+    unexpected = [k for k in state_dict if k not in own]
+    wrong = [k for k in own if k in state_dict and tuple(own[k].shape) != tuple(state_dict[k].shape)]
+    if missing or unexpected or wrong:
+        parts = []
+        if wrong:
+            k = wrong[0]
+            parts.append(
+                f"{len(wrong)} tensors of other shape (e.g. {k}: {tuple(state_dict[k].shape)} in the file, "
+                f"{tuple(own[k].shape)} in the model -- another input mode or width?)"
+            )
+        if missing:
+            parts.append(f"{len(missing)} missing (e.g. {missing[0]})")
+        if unexpected:
+            parts.append(f"{len(unexpected)} unexpected (e.g. {unexpected[0]})")
+        raise SimgraspError(
+            f"{source}: weights do not fit {type(net).__name__}: " + "; ".join(parts)
+        )
+    net.load_state_dict(state_dict)

@@ -1,0 +1,87 @@
+"""Model registry: ``build_model(config)`` for ``edinet | ggcnn | grconvnet``.
+
+A :class:`ModelConfig` is everything needed to rebuild a network's
+architecture (it is stored in every checkpoint); weights live elsewhere.
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field, fields
+
+from torch import nn
+
+from simgrasp.errors import SimgraspError
+
+MODELS = ("edinet", "ggcnn", "grconvnet")
+#: Channels of each input mode; the order (R, G, B, D) is the preprocessing's.
+INPUT_CHANNELS = {"rgb": 3, "d": 1, "rgbd": 4}
+#: Base channel count of each architecture when the config leaves it open.
+DEFAULT_BASE = {"edinet": 16, "ggcnn": None, "grconvnet": 32}
+
+
+@dataclass
+class ModelConfig:
+    """Architecture of a grasp network.
+
+    ``variant`` is EDINet's ablation switch (``baseline | residual |
+    inception | full``, see :mod:`simgrasp.nets.edinet`); ``base`` its base
+    channel count (EDINet 16, GR-ConvNet 32; GG-CNN has fixed widths);
+    ``heads``: ``bounded`` (sigmoid/tanh outputs) or ``linear`` (published
+    baselines).
+    """
+
+    name: str = "edinet"
+    input_mode: str = "rgbd"
+    variant: str | None = None
+    base: int | None = None
+    n_res: int | None = None
+    heads: str = "bounded"
+    extra: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.name not in MODELS:
+            raise SimgraspError(f"unknown model {self.name!r}; choose one of {', '.join(MODELS)}")
+        if self.input_mode not in INPUT_CHANNELS:
+            raise SimgraspError(f"unknown input mode {self.input_mode!r}; choose one of {', '.join(INPUT_CHANNELS)}")
+        if self.name == "edinet":
+            self.variant = self.variant or "full"
+        elif self.variant not in (None, "", "full"):
+            raise SimgraspError(f"--variant applies to edinet only, not {self.name}")
+        else:
+            self.variant = None
+        if self.base is None:
+            self.base = DEFAULT_BASE[self.name]
+
+    @property
+    def in_channels(self) -> int:
+        return INPUT_CHANNELS[self.input_mode]
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "ModelConfig":
+        known = {f.name for f in fields(cls)}
+        unknown = set(d) - known
+        if unknown:
+            raise SimgraspError(f"model config has unknown keys {sorted(unknown)}")
+        return cls(**d)
+
+
+def build_model(config: ModelConfig | dict) -> nn.Module:
+    """A freshly initialised network for ``config`` (a ModelConfig or its dict)."""
+    cfg = config if isinstance(config, ModelConfig) else ModelConfig.from_dict(dict(config))
+    kw = {"in_channels": cfg.in_channels, "heads": cfg.heads}
+    try:
+        if cfg.name == "edinet":
+            from simgrasp.nets.edinet import EDINet
+
+            return EDINet(base=cfg.base, variant=cfg.variant, n_res=cfg.n_res or 1, **kw)
+        if cfg.name == "ggcnn":
+            from simgrasp.nets.ggcnn import GGCNN
+
+            return GGCNN(**kw)
+        from simgrasp.nets.grconvnet import GRConvNet
+
+        return GRConvNet(base=cfg.base, n_res=cfg.n_res or 5, **kw)
+    except ValueError as exc:  # bad variant / heads / sizes from a config
+        raise SimgraspError(f"cannot build {cfg.name}: {exc}") from None

@@ -1,0 +1,60 @@
+"""Checkpoints: state_dict + config round trip, and clear errors for the wrong file."""
+import pytest
+import torch
+
+from simgrasp.errors import SimgraspError
+from simgrasp.nets.checkpoint import Checkpoint, load_checkpoint, load_weights, save_checkpoint
+from simgrasp.nets.registry import ModelConfig, build_model
+
+torch.set_num_threads(2)
+
+
+def _ckpt(cfg: ModelConfig, net) -> Checkpoint:
+    return Checkpoint(model=cfg, input_size=64, preprocess={"input_mode": cfg.input_mode, "size": 64, "width_scale": 40.0},
+                      state_dict=net.state_dict(), provenance={"seed": 3})
+
+
+@pytest.mark.parametrize("name", ["edinet", "ggcnn", "grconvnet"])
+def test_round_trip_gives_identical_outputs(tmp_path, name):
+    torch.manual_seed(1)
+    cfg = ModelConfig(name=name, input_mode="rgbd")
+    net = build_model(cfg)
+    net.train()
+    net(torch.randn(4, 4, 64, 64))  # move the BN running statistics off their defaults
+    net.eval()
+    path = save_checkpoint(tmp_path / "m.pt", _ckpt(cfg, net))
+    ck = load_checkpoint(path)
+    assert ck.model == cfg and ck.input_size == 64 and ck.preprocess["width_scale"] == 40.0
+    assert ck.provenance == {"seed": 3}
+    x = torch.randn(1, 4, 64, 64)
+    with torch.inference_mode():
+        a, b = net(x), ck.build()(x)
+    assert all(torch.equal(a[k], b[k]) for k in a)
+
+
+def test_wrong_architecture_or_input_is_a_clear_error(tmp_path):
+    cfg = ModelConfig(name="edinet", input_mode="rgbd")
+    path = save_checkpoint(tmp_path / "m.pt", _ckpt(cfg, build_model(cfg)))
+    ck = load_checkpoint(path)
+    with pytest.raises(SimgraspError, match="edinet network, not grconvnet"):
+        ck.check(model="grconvnet")
+    with pytest.raises(SimgraspError, match="'rgbd' input, not 'd'"):
+        ck.check(input_mode="d")
+    with pytest.raises(SimgraspError, match="other shape"):  # same architecture, other input channels
+        load_weights(build_model(ModelConfig(name="edinet", input_mode="d")), ck.state_dict, source=path)
+    with pytest.raises(SimgraspError, match="missing"):
+        load_weights(build_model(ModelConfig(name="ggcnn")), ck.state_dict, source=path)
+
+
+def test_missing_foreign_and_pickled_files(tmp_path):
+    with pytest.raises(SimgraspError, match="not found"):
+        load_checkpoint(tmp_path / "nope.pt")
+    (tmp_path / "junk.pt").write_bytes(b"not a checkpoint")
+    with pytest.raises(SimgraspError, match="junk.pt"):
+        load_checkpoint(tmp_path / "junk.pt")
+    torch.save(build_model(ModelConfig(name="ggcnn")), tmp_path / "module.pt")  # a pickled module
+    with pytest.raises(SimgraspError, match="pickled"):
+        load_checkpoint(tmp_path / "module.pt")
+    torch.save({"state_dict": {}}, tmp_path / "plain.pt")
+    with pytest.raises(SimgraspError, match="format tag"):
+        load_checkpoint(tmp_path / "plain.pt")
