@@ -1,0 +1,37 @@
+"""Grasp datasets: Cornell and Jacquard readers, the Jacquard-format writer, splits,
+THE preprocessing, augmentation and the torch dataset."""
+from __future__ import annotations
+
+from pathlib import Path
+
+from simgrasp.errors import SimgraspError
+from simgrasp.data.sample import GraspReader, Sample
+from simgrasp.data.preprocess import PreprocessConfig, Preprocessed, preprocess
+from simgrasp.data.augment import AugmentConfig
+from simgrasp.data.splits import split_indices
+
+
+def open_reader(root: str | Path, fmt: str = "auto", **kwargs) -> GraspReader:
+    """A reader for ``root``: fmt 'jacquard', 'cornell' or 'auto' (by the files found)."""
+    from simgrasp.data.cornell import CornellReader
+    from simgrasp.data.jacquard import JacquardReader
+
+    root = Path(root)
+    if fmt == "auto":
+        if not root.is_dir():
+            raise SimgraspError(f"dataset folder {root} does not exist")
+        if next(root.rglob("*_grasps.txt"), None) is not None:
+            fmt = "jacquard"
+        elif next(root.rglob("pcd*cpos.txt"), None) is not None:
+            fmt = "cornell"
+        else:
+            raise SimgraspError(f"no Jacquard (*_grasps.txt) or Cornell (pcd*cpos.txt) samples under {root}")
+    if fmt == "jacquard":
+        return JacquardReader(root, **kwargs)
+    if fmt == "cornell":
+        return CornellReader(root, **kwargs)
+    raise SimgraspError(f"dataset format must be 'auto', 'jacquard' or 'cornell', got {fmt!r}")
+
+
+__all__ = ["GraspReader", "Sample", "PreprocessConfig", "Preprocessed", "preprocess", "AugmentConfig",
+           "split_indices", "open_reader"]

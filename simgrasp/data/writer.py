@@ -1,0 +1,59 @@
+"""Writes samples in the Jacquard format (read back by :class:`simgrasp.data.jacquard.JacquardReader`).
+
+``root/<object_id>/<sample_id>_RGB.png``, ``_perfect_depth.tiff`` (float32
+metres, NaN kept), ``_grasps.txt`` (``x;y;theta;opening;jaw_size``, theta in
+degrees in Jacquard's sign: theta = -degrees(phi)), optional ``_mask.png``
+and ``_camera.json``.  The dataset generator and the tests use it.
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from simgrasp.errors import SimgraspError
+from simgrasp.grasp.rect import as_rects, rects_to_params
+from simgrasp.data.jacquard import CAMERA_SUFFIX, DEPTH_SUFFIX, GRASPS_SUFFIX, RGB_SUFFIX
+from simgrasp.data.sample import Sample
+
+
+def format_grasps(rects) -> str:
+    """Jacquard grasp lines for rectangles (N, 4, 2) or Grasps."""
+    x, y, a, w, l = rects_to_params(as_rects(rects))
+    theta = -np.rad2deg(a)
+    return "".join(f"{x[i]:.4f};{y[i]:.4f};{theta[i]:.4f};{w[i]:.4f};{l[i]:.4f}\n" for i in range(len(x)))
+
+
+def write_sample(root: str | Path, sample: Sample, mask: np.ndarray | None = None) -> Path:
+    """Write one sample; returns its file prefix (``root/<object_id>/<sample_id>``)."""
+    for name in (sample.object_id, sample.sample_id):
+        if not name or "/" in name or "\\" in name or name in (".", ".."):
+            raise SimgraspError(f"invalid object/sample id {name!r} (must be a plain file name)")
+    rgb = np.asarray(sample.rgb)
+    depth = np.asarray(sample.depth)
+    if rgb.ndim != 3 or rgb.shape[2] != 3 or rgb.dtype != np.uint8:
+        raise SimgraspError(f"RGB must be uint8 (H, W, 3), got {rgb.dtype} {rgb.shape}")
+    if depth.shape != rgb.shape[:2]:
+        raise SimgraspError(f"depth {depth.shape} and RGB {rgb.shape[:2]} sizes differ")
+    folder = Path(root) / sample.object_id
+    folder.mkdir(parents=True, exist_ok=True)
+    prefix = folder / sample.sample_id
+
+    def path(suffix: str) -> Path:
+        return prefix.with_name(prefix.name + suffix)
+
+    if not cv2.imwrite(str(path(RGB_SUFFIX)), cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR)):
+        raise SimgraspError(f"cannot write {path(RGB_SUFFIX)}")
+    if not cv2.imwrite(str(path(DEPTH_SUFFIX["perfect"])), depth.astype(np.float32)):
+        raise SimgraspError(f"cannot write {path(DEPTH_SUFFIX['perfect'])}")
+    if mask is not None and not cv2.imwrite(str(path("_mask.png")), (np.asarray(mask) > 0).astype(np.uint8) * 255):
+        raise SimgraspError(f"cannot write {path('_mask.png')}")
+    # write the labels last: the reader keys samples on the grasp file, so a crash never leaves half a sample
+    if sample.camera is not None:
+        path(CAMERA_SUFFIX).write_text(json.dumps(sample.camera.to_dict()))
+    tmp = path(GRASPS_SUFFIX + ".tmp")
+    tmp.write_text(format_grasps(sample.rects))
+    tmp.replace(path(GRASPS_SUFFIX))
+    return prefix

@@ -1,0 +1,90 @@
+"""Network maps -> grasps (paper 4.5, figure 4).
+
+Q is smoothed by a Gaussian; one grasp is the global maximum (figure 4b);
+several are the local maxima of Q above ``threshold`` that are at least
+``min_distance`` pixels apart, one per grasp region (figure 4a).  The angle is
+atan2(sin 2phi, cos 2phi) / 2 at the peak, the opening width ``width *
+width_scale`` pixels (``width_scale`` from the model's configuration, the
+value the targets were made with), ``width_close = mu * width_open``.
+
+Everything is in network-input pixels; map to camera pixels with
+``Preprocessed.grasp_to_source`` and to metres with
+:func:`simgrasp.grasp.world.to_world`.
+"""
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from simgrasp.grasp.grasp import Grasp
+from simgrasp.grasp.rect import DEFAULT_JAW_RATIO, wrap_angle
+
+#: w_c = mu * w_o; the paper found mu = 0.4 best (section 7.1).
+DEFAULT_MU = 0.4
+
+
+def _as_map(m, name: str) -> np.ndarray:
+    if hasattr(m, "detach"):  # torch tensor
+        m = m.detach().cpu().numpy()
+    a = np.asarray(m, dtype=np.float32)
+    a = np.squeeze(a)
+    if a.ndim != 2:
+        raise ValueError(f"{name} map must be (H, W) (or with unit leading axes), got shape {np.shape(m)}")
+    return a
+
+
+def smooth_quality(q, sigma: float = 2.0) -> np.ndarray:
+    """Gaussian-smoothed Q (float32); sigma <= 0 returns Q unchanged."""
+    q = _as_map(q, "q")
+    q = np.nan_to_num(q, nan=0.0, posinf=0.0, neginf=0.0)
+    if sigma <= 0:
+        return q
+    return cv2.GaussianBlur(q, (0, 0), sigmaX=float(sigma), sigmaY=float(sigma), borderType=cv2.BORDER_REFLECT)
+
+
+def find_peaks(q: np.ndarray, n: int, min_distance: int = 20, threshold: float = 0.2) -> np.ndarray:
+    """Up to ``n`` local maxima (rows, cols) of ``q`` >= ``threshold``, >= ``min_distance`` px apart, best first."""
+    k = 2 * int(min_distance) + 1
+    dil = cv2.dilate(q, np.ones((k, k), np.uint8))
+    rr, cc = np.nonzero((q >= dil) & (q >= threshold))
+    order = np.argsort(-q[rr, cc], kind="stable")
+    rr, cc = rr[order], cc[order]
+    # plateaus give several equal maxima close together: keep the best, drop its neighbours, repeat
+    alive = np.ones(len(rr), bool)
+    kept: list[int] = []
+    while len(kept) < n and alive.any():
+        i = int(np.argmax(alive))
+        kept.append(i)
+        alive &= np.maximum(np.abs(rr - rr[i]), np.abs(cc - cc[i])) > min_distance
+    return np.stack([rr[kept], cc[kept]], axis=1) if kept else np.zeros((0, 2), int)
+
+
+def decode(q, cos, sin, width, width_scale: float, n_grasps: int = 1, sigma: float = 2.0,
+           min_distance: int = 20, threshold: float = 0.2, mu: float = DEFAULT_MU,
+           jaw_ratio: float = DEFAULT_JAW_RATIO) -> list[Grasp]:
+    """Grasps from the four output maps (each (H, W), (1, H, W) or (1, 1, H, W); numpy or torch).
+
+    ``n_grasps == 1``: the global maximum of smoothed Q, always returned (an
+    image always gets a top grasp to score).  ``n_grasps > 1``: local maxima
+    above ``threshold``, at most ``n_grasps``.  Sorted by quality, best first.
+    ``length`` (the jaw size, used to draw and score the rectangle) is
+    ``jaw_ratio * width_open``.
+    """
+    qs = smooth_quality(q, sigma)
+    c, s, w = _as_map(cos, "cos"), _as_map(sin, "sin"), _as_map(width, "width")
+    if not (qs.shape == c.shape == s.shape == w.shape):
+        raise ValueError(f"map shapes differ: q {qs.shape}, cos {c.shape}, sin {s.shape}, width {w.shape}")
+    if n_grasps < 1:
+        return []
+    if n_grasps == 1:
+        i = int(np.argmax(qs))
+        peaks = np.array([[i // qs.shape[1], i % qs.shape[1]]])
+    else:
+        peaks = find_peaks(qs, n_grasps, min_distance, threshold)
+    out = []
+    for r, col in peaks:
+        a = float(wrap_angle(0.5 * np.arctan2(s[r, col], c[r, col])))
+        wo = float(max(w[r, col], 0.0) * width_scale)
+        out.append(Grasp(x=float(col), y=float(r), angle=a, width_open=wo, width_close=mu * wo,
+                         quality=float(qs[r, col]), length=jaw_ratio * wo))
+    return out

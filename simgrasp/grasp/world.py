@@ -1,0 +1,114 @@
+"""Image grasp <-> world grasp through depth and the camera model (paper eq. 4).
+
+``to_world``: the surface point S under the grasp centre is back-projected
+from the median of the valid depth in a small window (robust to holes and
+single bad pixels); the tool centre point is ``depth_offset`` below it
+(world -z: the fingers reach past the visible top surface).  The jaw-opening
+direction is the image line through the centre at angle phi, intersected
+with the horizontal plane through S; its world yaw is the ``yaw``.  Widths are
+the distance between the back-projections of the two jaw ends of the image
+segment onto that plane (for a top-down camera simply ``w_px * depth / f``),
+so ``width_close / width_open`` keeps the image ratio (w_c = mu * w_o).
+
+``to_image`` is the inverse (given the same depth): exact for centre, angle
+and widths with a camera looking straight down; with a tilted camera the
+widths differ by perspective foreshortening of the jaw segment (~1e-4
+relative at 20 deg tilt).  It is used to draw world grasps and to write the
+labels of generated datasets.
+
+World z is up (the table normal); the camera is anywhere that sees the
+horizontal plane through S (not edge-on).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from simgrasp.camera import CameraModel
+from simgrasp.errors import SimgraspError
+from simgrasp.grasp.grasp import Grasp, WorldGrasp
+from simgrasp.grasp.rect import wrap_angle
+
+_EZ = np.array([0.0, 0.0, 1.0])
+
+
+class InvalidDepthError(SimgraspError):
+    """No valid depth (finite, > 0) under a grasp centre."""
+
+
+def grasp_depth(depth_image: np.ndarray, x: float, y: float, window: int = 5) -> float:
+    """Median of the valid depth (finite, > 0) in a ``window`` x ``window`` box around pixel (x, y)."""
+    d = np.asarray(depth_image)
+    if d.ndim != 2:
+        raise SimgraspError(f"depth image must be (H, W), got shape {d.shape}")
+    H, W = d.shape
+    c, r = int(round(x)), int(round(y))
+    if not (0 <= c < W and 0 <= r < H):
+        raise InvalidDepthError(f"grasp centre ({x:.1f}, {y:.1f}) is outside the {W}x{H} depth image")
+    h = max(int(window) // 2, 0)
+    patch = d[max(r - h, 0):r + h + 1, max(c - h, 0):c + h + 1].astype(float)
+    valid = patch[np.isfinite(patch) & (patch > 0)]
+    if valid.size == 0:
+        raise InvalidDepthError(f"no valid depth (all NaN, inf or 0) within {window}x{window} px of ({x:.1f}, {y:.1f})")
+    return float(np.median(valid))
+
+
+def _ray(camera: CameraModel, u, v) -> np.ndarray:
+    """World direction of the ray through pixel (u, v) (not normalised)."""
+    p = camera.pixel_to_camera(u, v, 1.0)
+    return p @ camera.T_world_cam[:3, :3].T
+
+
+def _on_plane(camera: CameraModel, u, v, z: float) -> np.ndarray:
+    """Intersection of the ray through (u, v) with the horizontal plane at height z."""
+    C = camera.T_world_cam[:3, 3]
+    r = _ray(camera, u, v)
+    if abs(r[2]) < 1e-9:
+        raise SimgraspError("camera ray is parallel to the grasp plane: cannot convert the grasp")
+    t = (z - C[2]) / r[2]
+    if t <= 0:
+        raise SimgraspError("grasp plane is behind the camera")
+    return C + t * r
+
+
+def to_world(grasp: Grasp, depth_image: np.ndarray, camera: CameraModel, depth_offset: float = 0.02,
+             window: int = 5, depth: float | None = None) -> WorldGrasp:
+    """World grasp of an image grasp given in the camera's pixels (not network pixels).
+
+    ``depth``: use this depth (metres along the optical axis) instead of reading
+    ``depth_image``.  Raises :class:`InvalidDepthError` (a SimgraspError) when
+    there is no valid depth under the centre.
+    """
+    d = grasp_depth(depth_image, grasp.x, grasp.y, window) if depth is None else float(depth)
+    if not np.isfinite(d) or d <= 0:
+        raise InvalidDepthError(f"invalid grasp depth {d}")
+    S = camera.pixel_to_world(grasp.x, grasp.y, d)
+    dx, dy = np.cos(grasp.angle), -np.sin(grasp.angle)
+    h = 0.5 * grasp.width_open if grasp.width_open > 0 else 1.0
+    A = _on_plane(camera, grasp.x - h * dx, grasp.y - h * dy, S[2])
+    B = _on_plane(camera, grasp.x + h * dx, grasp.y + h * dy, S[2])
+    v = B - A
+    metres_per_px = float(np.linalg.norm(v)) / (2 * h)
+    yaw = float(wrap_angle(np.arctan2(v[1], v[0])))
+    return WorldGrasp(position=S - depth_offset * _EZ, yaw=yaw, width_open=grasp.width_open * metres_per_px,
+                      width_close=grasp.width_close * metres_per_px, quality=grasp.quality)
+
+
+def to_image(world_grasp: WorldGrasp, camera: CameraModel, depth_offset: float = 0.02,
+             length: float | None = None) -> Grasp:
+    """Image grasp (camera pixels) of a world grasp: the inverse of :func:`to_world`.
+
+    ``length``: jaw size in pixels to put in the Grasp (None leaves it unset).
+    """
+    S = np.asarray(world_grasp.position, float) + depth_offset * _EZ
+    u, v, z = camera.world_to_pixel(S)
+    if z <= 0:
+        raise SimgraspError("world grasp is behind the camera")
+    e = np.array([np.cos(world_grasp.yaw), np.sin(world_grasp.yaw), 0.0])
+    h = 0.5 * world_grasp.width_open if world_grasp.width_open > 0 else 0.01
+    pa = camera.world_to_pixel(S - h * e)[:2]
+    pb = camera.world_to_pixel(S + h * e)[:2]
+    seg = pb - pa
+    px_per_m = float(np.linalg.norm(seg)) / (2 * h)
+    angle = float(wrap_angle(np.arctan2(-seg[1], seg[0])))
+    return Grasp(x=float(u), y=float(v), angle=angle, width_open=world_grasp.width_open * px_per_m,
+                 width_close=world_grasp.width_close * px_per_m, quality=world_grasp.quality, length=length)
