@@ -1,0 +1,514 @@
+"""household50: the 50 everyday objects of the benchmark (paper 5.3, 8.1, 8.2).
+
+TEST ONLY.  These objects stand in for the paper's 50 "novel" household
+objects; a network must never see them while training.  Every spec carries
+``meta["test_only"] = True`` and :func:`simgrasp.objects.library.require_trainable`
+refuses them (dataset tooling calls it); the procedural generator's names
+(``proc_*``) are disjoint from these.
+
+Geometry is defined here in code (dimensions of the real items, YCB-like
+where a YCB object exists) and built ONCE by ``python -m
+simgrasp.objects.build_household``, which decomposes the concave meshes (mugs,
+bowls, cups, tape roll, banana) with CoACD and writes the set to
+``assets/objects/household50/`` in the :mod:`simgrasp.objects.store` format.
+:func:`load_household50` only reads those files: no decomposition at run time.
+
+Friction is the sliding coefficient against the rubber finger pads, roughly:
+cardboard and paper 0.5-0.6, painted tin 0.5, PET and PP 0.5, glazed ceramic
+0.6, glass 0.35 (a slippery limit case), polished steel 0.4, wood 0.6, rubber
+1.0-1.2, wet soap 0.25 (the slipperiest), fruit skin 0.5-0.7.
+
+Fragility (newtons of squeeze that damage the object; None = the Panda hand,
+70 N continuous, cannot hurt it), order-of-magnitude values:
+
+======================  =====  ==============================================
+object                  N      reasoning
+======================  =====  ==============================================
+plastic_cup (PS/PET)    3      thin-walled party cups buckle at a few N
+paper_cup               4      sidewall buckling of 9 oz paper cups, ~3-6 N
+tea_box                 15     thin folding-carton box dents around 10-20 N
+yogurt_cup              15     sealed thin PP cup: lid bursts / wall creases
+cracker_box             20     crackers inside break before the carton does
+banana                  20     peel bruises at ~10-30 N of pinch
+egg                     30     shell cracks at ~30-45 N quasi-static (lower across the equator)
+chips_can               40     spiral-wound cardboard tube dents at ~40 N
+pear                    40     ripe pear bruising threshold
+apple                   60     apple flesh bruises under ~50-80 N pinch
+======================  =====  ==============================================
+
+Limit cases for the 8 cm Franka Hand: wide (coffee_can 7.9 cm, tuna_can
+8.6 cm, sticky_notes 7.6 cm, book 13 cm), thin (ruler 3 mm, phone 7.8 mm,
+wrench 8 mm, spatula blade), heavy (wine_bottle 1.3 kg, dumbbell 1.0 kg),
+slippery (soap_bar 0.25, wine_bottle / glass_jar 0.35, phone 0.4).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Callable
+
+import numpy as np
+
+from simgrasp.objects import geometry as G
+from simgrasp.objects.spec import ObjectSpec, Part
+
+SET_NAME = "household50"
+
+#: Decomposer passed to builders: watertight trimesh -> convex parts (CoACD at build time).
+Decompose = Callable[..., list[Part]]
+
+
+@dataclass(frozen=True)
+class HouseholdDef:
+    """Physical properties of one household object; ``build(decompose)`` makes its geometry."""
+
+    name: str
+    category: str
+    mass: float
+    friction: float
+    fragility: float | None
+    rgba: tuple[float, float, float, float]
+    build: Callable[[Decompose], tuple[list[Part], object]]  # -> (parts, visual trimesh or None)
+    note: str = ""
+
+
+def _c(hex_rgb: str, a: float = 1.0) -> tuple[float, float, float, float]:
+    h = hex_rgb.lstrip("#")
+    return (int(h[0:2], 16) / 255, int(h[2:4], 16) / 255, int(h[4:6], 16) / 255, a)
+
+
+def _box(lx, ly, lz, z0=0.0, x=0.0, y=0.0, rgba=None) -> Part:
+    """Axis-aligned box of full extents lx, ly, lz whose bottom is at height z0."""
+    return Part("box", size=(lx / 2, ly / 2, lz / 2), pos=(x, y, z0 + lz / 2), rgba=rgba)
+
+
+def _cyl(r, h, z0=0.0, x=0.0, y=0.0, rgba=None) -> Part:
+    """Upright cylinder of radius r and height h whose bottom is at z0."""
+    return Part("cylinder", size=(r, h / 2), pos=(x, y, z0 + h / 2), rgba=rgba)
+
+
+_QX = G.mat_to_quat(G.rotation("y", np.pi / 2))  # cylinder axis z -> x
+_QY = G.mat_to_quat(G.rotation("x", np.pi / 2))  # cylinder axis z -> y
+
+
+def _cyl_x(r, length, x=0.0, y=0.0, z=None, rgba=None) -> Part:
+    """Cylinder lying along x, centred at (x, y), resting on z = 0 unless z is given."""
+    return Part("cylinder", size=(r, length / 2), pos=(x, y, r if z is None else z), quat=_QX, rgba=rgba)
+
+
+def _cyl_y(r, length, x=0.0, y=0.0, z=None, rgba=None) -> Part:
+    return Part("cylinder", size=(r, length / 2), pos=(x, y, r if z is None else z), quat=_QY, rgba=rgba)
+
+
+def _prims(*parts: Part):
+    return lambda decompose: (list(parts), None)
+
+
+def _lying(parts: list[Part]) -> list[Part]:
+    """Parts built upright about z, laid on their side (z -> x) and lifted to rest on z = 0."""
+    moved = [G.transform_part(p, G.rotation("y", np.pi / 2)) for p in parts]
+    from simgrasp.objects.mjcf import part_vertices
+
+    zmin = min(part_vertices(p)[:, 2].min() for p in moved)
+    return [G.transform_part(p, np.eye(3), (0, 0, -zmin)) for p in moved]
+
+
+# --------------------------------------------------------------------------- builders
+
+
+def _revolved(*segments):
+    """Solid of revolution from (profile, rgba) segments stacked bottom to top."""
+
+    def build(decompose):
+        parts = []
+        for profile, rgba in segments:
+            parts += G.revolve_parts(profile, rgba)
+        return parts, None
+
+    return build
+
+
+def _hollow(profile, handle=None, sections=32):
+    """Concave revolved shell (cup, bowl, ring), optionally with a tube handle; CoACD-decomposed."""
+
+    def build(decompose):
+        import trimesh
+
+        body = G.revolve_shell(profile, sections=sections)
+        parts = decompose(body)
+        meshes = [body]
+        if handle is not None:
+            h = G.tube(*handle)
+            parts += decompose(h, max_convex_hull=6)
+            meshes.append(h)
+        return parts, trimesh.util.concatenate(meshes)
+
+    return build
+
+
+def _mug_handle(x_wall, z_lo, z_hi, reach, r_tube):
+    """C-shaped handle in the xz-plane, its ends sunk 3 mm into the wall at x = x_wall."""
+    a = np.linspace(-np.pi / 2, np.pi / 2, 13)
+    zc, rz = (z_lo + z_hi) / 2, (z_hi - z_lo) / 2
+    path = np.c_[x_wall - 0.003 + reach * np.cos(a), np.zeros_like(a), zc + rz * np.sin(a)]
+    return path, r_tube, 12
+
+
+def _banana(decompose):
+    import trimesh
+
+    # Arc of radius 0.14 m spanning 80 degrees: 0.19 m chord, the curve of a medium banana.
+    a = np.linspace(np.radians(-40), np.radians(40), 17)
+    R = 0.14
+    path = np.c_[R * np.sin(a), R * (np.cos(a) - np.cos(a).min()) - 0.02, np.zeros_like(a)]
+    s = np.linspace(0, 1, len(a))
+    radii = 0.018 * np.clip(np.sin(np.pi * s) ** 0.5, 0.25, 1.0)  # tapering ends
+    mesh = G.tube(path, radii, n=14)
+    mesh.apply_translation([0, 0, -mesh.bounds[0, 2]])
+    return decompose(mesh, max_convex_hull=8), mesh
+
+
+def _apple(decompose):
+    z = np.linspace(0, 1, 11)
+    r = 0.037 * np.sin(np.pi * (0.08 + 0.84 * z)) ** 0.7
+    body = G.revolve_parts(np.c_[r, 0.072 * z])
+    stem = _cyl(0.0025, 0.012, z0=0.066, rgba=_c("5a3d1e"))
+    return [G.hull_part(np.concatenate([p.vertices for p in body]))] + [stem], None
+
+
+def _egg_profile(length, diam, k=0.12, n=13):
+    """Egg outline r(z) along its long axis: an ellipse skewed towards the blunt end."""
+    z = np.linspace(-1, 1, n)
+    r = diam / 2 * np.sqrt(np.clip(1 - z**2, 0, 1)) * (1 - k * z)
+    r = r / r.max() * diam / 2
+    return np.c_[r, (z + 1) * length / 2]
+
+
+def _egg(decompose):
+    body = G.revolve_parts(_egg_profile(0.057, 0.044))
+    pts = np.concatenate([p.vertices for p in body])
+    return _lying([G.hull_part(pts)]), None
+
+
+def _lemon(decompose):
+    z = np.linspace(-1, 1, 15)
+    r = 0.0275 * np.sqrt(np.clip(1 - np.abs(z) ** 2.4, 0, 1))  # pointed ends
+    prof = np.c_[r, (z + 1) * 0.034]
+    prof[0, 0] = prof[-1, 0] = 0.0
+    tips = [G.hull_part(np.concatenate([p.vertices for p in G.revolve_parts(prof)]))]
+    return _lying(tips), None
+
+
+def _pear(decompose):
+    # Two lobes: a round bottom (r 3.1 cm) and a narrow neck (r 1.7 cm); r(z) has an
+    # inflection, so revolve_parts splits it into convex pieces by itself.
+    prof = [(0.0, 0.0), (0.022, 0.004), (0.030, 0.018), (0.031, 0.03), (0.027, 0.045), (0.019, 0.06),
+            (0.017, 0.07), (0.016, 0.08), (0.010, 0.092), (0.0, 0.096)]
+    return G.revolve_parts(prof) + [_cyl(0.002, 0.012, z0=0.094, rgba=_c("5a3d1e"))], None
+
+
+def _duck(decompose):
+    yellow, orange = _c("ffd21f"), _c("ff7f11")
+    body = G.hull_part(G.ellipsoid_points((0.042, 0.034, 0.028), (0, 0, 0.028)))
+    tail = G.hull_part(G.ellipsoid_points((0.014, 0.014, 0.018), (-0.036, 0, 0.036)))
+    head = G.hull_part(G.ellipsoid_points((0.022, 0.022, 0.021), (0.02, 0, 0.07)))
+    beak = G.hull_part(G.ellipsoid_points((0.014, 0.011, 0.005), (0.045, 0, 0.066)), rgba=orange)
+    return [body, tail, head, beak], None
+
+
+def _toy_car(decompose):
+    red, blue, black = _c("d7263d"), _c("6fa8dc"), _c("222222")
+    parts = [_box(0.10, 0.042, 0.022, z0=0.010, rgba=red), _box(0.05, 0.038, 0.018, z0=0.032, x=-0.008, rgba=blue)]
+    for x in (-0.032, 0.032):
+        for y in (-0.022, 0.022):
+            parts.append(_cyl_y(0.012, 0.01, x=x, y=y, rgba=black))
+    return parts, None
+
+
+def _duplo(decompose):
+    green = _c("2e9e44")
+    parts = [_box(0.0638, 0.0318, 0.0192)]
+    for ix in (-1.5, -0.5, 0.5, 1.5):
+        for iy in (-0.5, 0.5):
+            parts.append(_cyl(0.0047, 0.0045, z0=0.0192, x=ix * 0.016, y=iy * 0.016, rgba=green))
+    return parts, None
+
+
+def _hex_prism_x(r, length, x, z, rgba=None):
+    """Hexagonal prism with its axis along x, a flat face down (hex dumbbell ends)."""
+    a = np.radians(30) + np.linspace(0, 2 * np.pi, 6, endpoint=False)
+    hexa = np.c_[r * np.cos(a), r * np.sin(a)]  # (y, z) outline; flats at top and bottom
+    pts = np.concatenate([np.c_[np.full(6, x + s * length / 2), hexa[:, 0], hexa[:, 1] + z] for s in (-1, 1)])
+    return G.hull_part(pts, rgba=rgba)
+
+
+def _dumbbell(decompose):
+    r_end = 0.030
+    z = r_end * np.cos(np.radians(30))  # flat face on the table
+    grey, black = _c("8a8d91"), _c("1c1c1c")
+    return [
+        _hex_prism_x(r_end, 0.035, -0.0675, z, rgba=black),
+        _hex_prism_x(r_end, 0.035, 0.0675, z, rgba=black),
+        _cyl_x(0.014, 0.105, z=z, rgba=grey),
+    ], None
+
+
+def _marker(decompose):
+    # Hexagonal barrel (most markers have flats, so they do not roll away) + round cap.
+    a = np.linspace(0, 2 * np.pi, 6, endpoint=False)
+    r = 0.0085
+    hexa = np.c_[r * np.cos(a + np.pi / 6), r * np.sin(a + np.pi / 6)]
+    zc = r * np.cos(np.pi / 6)
+    barrel = G.hull_part(np.concatenate([np.c_[np.full(6, x), hexa[:, 0], hexa[:, 1] + zc] for x in (-0.065, 0.035)]),
+                         rgba=_c("f2f2f2"))
+    cap = _cyl_x(0.0092, 0.03, x=0.05, z=zc, rgba=_c("1f4fd1"))
+    return [barrel, cap], None
+
+
+def _battery(decompose):
+    return [_cyl_x(0.00725, 0.0485, rgba=_c("1a1a1a")), _cyl_x(0.0026, 0.002, x=0.02525, z=0.00725, rgba=_c("c08a2a"))], None
+
+
+def _book(decompose):
+    cover = _c("1d5fa8")
+    return [_box(0.20, 0.13, 0.002, rgba=cover), _box(0.196, 0.126, 0.026, z0=0.002, x=0.002, rgba=_c("f3ead2")),
+            _box(0.20, 0.13, 0.002, z0=0.028, rgba=cover), _box(0.004, 0.13, 0.030, x=-0.098, rgba=cover)], None
+
+
+def _remote(decompose):
+    body = G.hull_part(G.prism_points(G.rounded_rect(0.18, 0.05, 0.012), 0.0, 0.022), rgba=_c("2b2b2b"))
+    power = _box(0.012, 0.012, 0.002, z0=0.022, x=0.07, rgba=_c("d62828"))
+    pad = _box(0.05, 0.03, 0.002, z0=0.022, x=0.01, rgba=_c("9aa0a6"))
+    return [body, power, pad], None
+
+
+def _phone(decompose):
+    body = G.hull_part(G.prism_points(G.rounded_rect(0.147, 0.0715, 0.009), 0.0, 0.0078), rgba=_c("30343a"))
+    screen = _box(0.135, 0.064, 0.0004, z0=0.0078, rgba=_c("0b1a2e"))
+    return [body, screen], None
+
+
+def _soap(decompose):
+    pts = G.ellipsoid_points((1, 1, 1), subdiv=3)
+    e = 0.4  # superellipsoid exponent < 1: a bar with soft edges
+    pts = np.sign(pts) * np.abs(pts) ** e * np.array([0.045, 0.03, 0.015]) + [0, 0, 0.015]
+    return [G.hull_part(pts)], None
+
+
+def _meat_can(decompose):
+    body = G.hull_part(G.prism_points(G.rounded_rect(0.10, 0.055, 0.012), 0.0, 0.083), rgba=_c("2f5fb3"))
+    lid = G.hull_part(G.prism_points(G.rounded_rect(0.094, 0.05, 0.011), 0.083, 0.086), rgba=_c("c9c9c9"))
+    return [body, lid], None
+
+
+def _shampoo(decompose):
+    body = G.hull_part(G.prism_points(G.stadium(0.07, 0.04), 0.0, 0.165))
+    shoulder = G.hull_part(np.concatenate([G.prism_points(G.stadium(0.07, 0.04), 0.165, 0.165),
+                                           G.ring(0.013, 0.18)]))
+    cap = _cyl(0.016, 0.022, z0=0.18, rgba=_c("ffffff"))
+    return [body, shoulder, cap], None
+
+
+def _spray(decompose):
+    body = G.revolve_parts([(0.035, 0.0), (0.035, 0.15), (0.02, 0.17), (0.012, 0.18)], rgba=_c("7ec8e3"))
+    neck = [_cyl(0.013, 0.02, z0=0.18, rgba=_c("ffffff"))]
+    head = [_box(0.06, 0.025, 0.03, z0=0.2, x=0.01, rgba=_c("ffffff")),
+            _box(0.012, 0.02, 0.04, z0=0.165, x=0.03, rgba=_c("f25f5c"))]  # trigger
+    return body + neck + head, None
+
+
+def _hammer(decompose):
+    wood, steel = _c("b07d48"), _c("5f6b73")
+    handle = G.hull_part(G.prism_points(G.rounded_rect(0.25, 0.026, 0.008), 0.0, 0.02), rgba=wood)
+    handle = G.transform_part(handle, np.eye(3), (-0.03, 0, 0.004))
+    head = _box(0.028, 0.11, 0.028, x=0.105, y=0.012, rgba=steel)
+    return [handle, head], None
+
+
+def _screwdriver(decompose):
+    return [_cyl_x(0.015, 0.10, x=-0.05, rgba=_c("e63946")),
+            _cyl_x(0.0035, 0.10, x=0.05, z=0.015, rgba=_c("adb5bd"))], None
+
+
+def _spatula(decompose):
+    black, steel = _c("202020"), _c("c0c6cc")
+    return [_box(0.17, 0.022, 0.012, x=-0.07, rgba=black), _box(0.10, 0.07, 0.003, x=0.06, rgba=steel)], None
+
+
+def _wrench(decompose):
+    steel = _c("9ea7ad")
+    bar = _box(0.16, 0.018, 0.008, rgba=steel)
+    jaws = [_box(0.02, 0.010, 0.008, x=0.09, y=s * 0.012, rgba=steel) for s in (-1, 1)]
+    ring = _cyl(0.016, 0.008, x=-0.085, rgba=steel)
+    return [bar, *jaws, ring], None
+
+
+def _spoon(decompose):
+    wood = _c("d9a86c")
+    bowl = G.hull_part(G.ellipsoid_points((0.03, 0.022, 0.007), (0.085, 0, 0.007)), rgba=wood)
+    handle = G.hull_part(G.prism_points(G.rounded_rect(0.22, 0.014, 0.005), 0.0, 0.009), rgba=wood)
+    return [bowl, G.transform_part(handle, np.eye(3), (-0.045, 0, 0.0))], None
+
+
+def _sponge(decompose):
+    return [_box(0.11, 0.07, 0.022, rgba=_c("ffd83d")), _box(0.11, 0.07, 0.008, z0=0.022, rgba=_c("2d8a3e"))], None
+
+
+def _eraser(decompose):
+    return [_box(0.06, 0.022, 0.012, rgba=_c("f7f3ee")), _box(0.03, 0.0225, 0.0125, x=0.01, rgba=_c("1e88e5"))], None
+
+
+# --------------------------------------------------------------------------- the set
+
+_WHITE, _RED = _c("f5f5f5"), _c("c8102e")
+
+DEFS: tuple[HouseholdDef, ...] = (
+    # --- rigid boxes (cardboard / tin)
+    HouseholdDef("cracker_box", "box", 0.411, 0.55, 20.0, _c("d62828"), _prims(_box(0.16, 0.06, 0.21)),
+                 "YCB 003 cracker box, stands upright"),
+    HouseholdDef("sugar_box", "box", 0.514, 0.55, None, _c("f4e285"), _prims(_box(0.09, 0.045, 0.175)), "YCB 004"),
+    HouseholdDef("tea_box", "box", 0.10, 0.55, 15.0, _c("3a7d44"), _prims(_box(0.14, 0.07, 0.065)), "lying flat"),
+    HouseholdDef("meat_can", "box", 0.37, 0.5, None, _c("2f5fb3"), _meat_can, "YCB 010 potted meat can"),
+    # --- cans
+    HouseholdDef("soup_can", "can", 0.349, 0.5, None, _c("b22222"),
+                 _prims(_cyl(0.0335, 0.096, z0=0.003), _cyl(0.032, 0.003, rgba=_c("b8b8b8")),
+                        _cyl(0.032, 0.003, z0=0.099, rgba=_c("b8b8b8"))), "YCB 005 tomato soup can"),
+    HouseholdDef("tuna_can", "can", 0.171, 0.5, None, _c("e9c46a"), _prims(_cyl(0.043, 0.033)),
+                 "YCB 007; 8.6 cm wide and 3.3 cm tall: a wide limit case"),
+    HouseholdDef("soda_can", "can", 0.37, 0.45, None, _c("1565c0"),
+                 _revolved(([(0.026, 0.0), (0.033, 0.008), (0.033, 0.105), (0.027, 0.119), (0.027, 0.122)],
+                            None)), "330 ml can, full"),
+    HouseholdDef("coffee_can", "can", 0.45, 0.5, None, _c("5d4037"),
+                 _prims(_cyl(0.0395, 0.13), _cyl(0.0398, 0.012, z0=0.13, rgba=_c("ff8f00"))),
+                 "YCB 002 master chef can: 7.9 cm, at the edge of the 8 cm gripper"),
+    HouseholdDef("chips_can", "can", 0.205, 0.5, 40.0, _c("e63946"),
+                 _prims(_cyl(0.0375, 0.245), _cyl(0.0385, 0.008, z0=0.245, rgba=_c("f1faee"))), "YCB 001 chips can"),
+    # --- bottles and jars
+    HouseholdDef("water_bottle", "bottle", 0.52, 0.5, None, _c("a8dadc", 0.9),
+                 _revolved(([(0.032, 0.0), (0.032, 0.16), (0.022, 0.18), (0.014, 0.195), (0.014, 0.2)], None),
+                           ([(0.015, 0.2), (0.015, 0.215)], _WHITE)), "500 ml PET, full"),
+    HouseholdDef("wine_bottle", "bottle", 1.30, 0.35, None, _c("1b4332"),
+                 _revolved(([(0.038, 0.0), (0.038, 0.20), (0.030, 0.225), (0.016, 0.245), (0.015, 0.27)], None),
+                           ([(0.0155, 0.27), (0.0155, 0.30)], _c("9b2226"))),
+                 "750 ml glass, full: heavy + slippery limit case"),
+    HouseholdDef("ketchup_bottle", "bottle", 0.45, 0.5, None, _c("c1121f"),
+                 _revolved(([(0.026, 0.0), (0.03, 0.03), (0.03, 0.13), (0.022, 0.16), (0.017, 0.17)], None),
+                           ([(0.019, 0.17), (0.019, 0.19), (0.008, 0.2)], _WHITE)), "squeeze bottle"),
+    HouseholdDef("shampoo_bottle", "bottle", 0.35, 0.45, None, _c("7b2cbf"), _shampoo, "flat oval bottle"),
+    HouseholdDef("spray_bottle", "bottle", 0.45, 0.5, None, _c("7ec8e3"), _spray, "cleaner spray with trigger"),
+    HouseholdDef("pill_bottle", "bottle", 0.045, 0.5, None, _c("f48c06", 0.9),
+                 _prims(_cyl(0.02, 0.062), _cyl(0.0215, 0.016, z0=0.062, rgba=_WHITE)), "small pill bottle"),
+    HouseholdDef("glass_jar", "bottle", 0.40, 0.35, None, _c("e85d04", 0.95),
+                 _revolved(([(0.036, 0.0), (0.036, 0.085), (0.031, 0.095), (0.031, 0.1)], None),
+                           ([(0.033, 0.1), (0.033, 0.112)], _c("d4af37"))), "jam jar with metal lid: slippery"),
+    # --- mugs and bowls (concave: CoACD)
+    HouseholdDef("mug", "mug", 0.35, 0.6, None, _c("2a6f97"),
+                 _hollow([(0.0, 0.0), (0.041, 0.0), (0.041, 0.095), (0.036, 0.095), (0.036, 0.008), (0.0, 0.008)],
+                         handle=_mug_handle(0.041, 0.02, 0.08, 0.026, 0.006)), "ceramic mug with handle"),
+    HouseholdDef("espresso_cup", "mug", 0.11, 0.6, None, _WHITE,
+                 _hollow([(0.0, 0.0), (0.025, 0.0), (0.03, 0.058), (0.026, 0.058), (0.022, 0.006), (0.0, 0.006)],
+                         handle=_mug_handle(0.028, 0.018, 0.048, 0.017, 0.004)), "small ceramic cup"),
+    HouseholdDef("bowl", "bowl", 0.30, 0.6, None, _c("e76f51"),
+                 _hollow([(0.0, 0.0), (0.035, 0.0), (0.055, 0.012), (0.068, 0.03), (0.075, 0.055), (0.071, 0.055),
+                          (0.064, 0.032), (0.051, 0.016), (0.032, 0.006), (0.0, 0.006)]),
+                 "15 cm ceramic bowl, too wide to grasp across: grasp the rim"),
+    HouseholdDef("small_bowl", "bowl", 0.06, 0.5, None, _c("90be6d"),
+                 _hollow([(0.0, 0.0), (0.03, 0.0), (0.05, 0.02), (0.06, 0.045), (0.057, 0.045), (0.047, 0.021),
+                          (0.028, 0.003), (0.0, 0.003)]), "12 cm plastic bowl"),
+    # --- thin-walled cups (fragile)
+    HouseholdDef("paper_cup", "cup", 0.012, 0.6, 4.0, _c("f1e3d3"),
+                 _hollow([(0.0, 0.0), (0.0275, 0.0), (0.040, 0.09), (0.038, 0.09), (0.0255, 0.003), (0.0, 0.003)]),
+                 "9 oz paper cup (sim wall 2 mm)"),
+    HouseholdDef("plastic_cup", "cup", 0.010, 0.5, 3.0, _c("d90429"),
+                 _hollow([(0.0, 0.0), (0.030, 0.0), (0.047, 0.12), (0.045, 0.12), (0.028, 0.003), (0.0, 0.003)]),
+                 "16 oz party cup: 9.4 cm rim, grasp low on the wall"),
+    HouseholdDef("yogurt_cup", "cup", 0.13, 0.5, 15.0, _c("fdf0d5"),
+                 _revolved(([(0.029, 0.0), (0.035, 0.072)], None), ([(0.036, 0.072), (0.036, 0.074)], _c("c0c0c0"))),
+                 "sealed 125 g yogurt, foil lid"),
+    # --- small items
+    HouseholdDef("die", "small", 0.006, 0.5, None, _c("e5383b"), _prims(_box(0.016, 0.016, 0.016)), "16 mm die"),
+    HouseholdDef("marker", "small", 0.016, 0.5, None, _c("1f4fd1"), _marker, "whiteboard marker, lying"),
+    HouseholdDef("battery_aa", "small", 0.023, 0.5, None, _c("1a1a1a"), _battery, "AA cell, lying"),
+    HouseholdDef("eraser", "small", 0.020, 1.0, None, _c("f7f3ee"), _eraser, "rubber eraser with sleeve"),
+    HouseholdDef("sticky_notes", "small", 0.06, 0.55, None, _c("fcf300"), _prims(_box(0.076, 0.076, 0.015)),
+                 "76 mm pad: wide limit"),
+    HouseholdDef("tape_roll", "small", 0.05, 0.7, None, _c("f6e7c1"),
+                 _hollow([(0.024, 0.0), (0.036, 0.0), (0.036, 0.025), (0.024, 0.025)], sections=28),
+                 "masking tape roll, lying flat (a ring: concave)"),
+    HouseholdDef("soap_bar", "small", 0.11, 0.25, None, _c("ffafcc"), _soap, "wet soap: slipperiest object"),
+    # --- flat items
+    HouseholdDef("book", "flat", 0.35, 0.55, None, _c("1d5fa8"), _book, "paperback lying flat: 13 cm wide limit"),
+    HouseholdDef("phone", "flat", 0.17, 0.4, None, _c("30343a"), _phone, "smartphone: thin (7.8 mm) and slippery"),
+    HouseholdDef("remote", "flat", 0.12, 0.6, None, _c("2b2b2b"), _remote, "TV remote"),
+    HouseholdDef("sponge", "flat", 0.015, 1.2, None, _c("ffd83d"), _sponge, "kitchen sponge with scrub layer"),
+    HouseholdDef("ruler", "flat", 0.02, 0.5, None, _c("e9ecef"), _prims(_box(0.30, 0.03, 0.003)),
+                 "30 cm ruler: 3 mm, thin limit"),
+    # --- fruit
+    HouseholdDef("banana", "fruit", 0.12, 0.6, 20.0, _c("ffe135"), _banana, "curved, CoACD-decomposed"),
+    HouseholdDef("apple", "fruit", 0.20, 0.5, 60.0, _c("c1272d"), _apple, "7.4 cm apple"),
+    HouseholdDef("lemon", "fruit", 0.11, 0.6, None, _c("fff44f"), _lemon, "lying on its side"),
+    HouseholdDef("egg", "fruit", 0.06, 0.5, 30.0, _c("f3e5ab"), _egg, "hen's egg, lying: fragile"),
+    HouseholdDef("pear", "fruit", 0.18, 0.6, 40.0, _c("a7c957"), _pear, "upright pear, two lobes"),
+    # --- tools
+    HouseholdDef("hammer", "tool", 0.45, 0.6, None, _c("b07d48"), _hammer, "claw hammer lying on its side"),
+    HouseholdDef("screwdriver", "tool", 0.08, 0.6, None, _c("e63946"), _screwdriver, "flat screwdriver"),
+    HouseholdDef("spatula", "tool", 0.06, 0.5, None, _c("202020"), _spatula, "turner: 3 mm blade, thin limit"),
+    HouseholdDef("wrench", "tool", 0.15, 0.4, None, _c("9ea7ad"), _wrench, "open-end wrench: flat and slippery"),
+    HouseholdDef("wooden_spoon", "tool", 0.04, 0.6, None, _c("d9a86c"), _spoon, "wooden cooking spoon"),
+    # --- toys and sport
+    HouseholdDef("rubber_duck", "toy", 0.04, 1.0, None, _c("ffd21f"), _duck, "bath duck"),
+    HouseholdDef("duplo_brick", "toy", 0.009, 0.6, None, _c("2e9e44"), _duplo, "2x4 DUPLO brick"),
+    HouseholdDef("toy_car", "toy", 0.08, 0.8, None, _c("d7263d"), _toy_car, "die-cast style car"),
+    HouseholdDef("tennis_ball", "toy", 0.058, 0.9, None, _c("d4e157"), _prims(Part("sphere", size=(0.0335,),
+                                                                                      pos=(0, 0, 0.0335))),
+                 "felt ball, rolls"),
+    HouseholdDef("dumbbell", "toy", 1.0, 0.7, None, _c("1c1c1c"), _dumbbell, "1 kg hex dumbbell: heavy limit"),
+)
+
+NAMES: tuple[str, ...] = tuple(d.name for d in DEFS)
+assert len(NAMES) == 50 and len(set(NAMES)) == 50, "household50 must hold 50 distinct objects"
+
+
+def build(d: HouseholdDef, decompose: Decompose) -> ObjectSpec:
+    """Build one object from its definition (``decompose`` is only called for concave meshes)."""
+    parts, visual = d.build(decompose)
+    spec = ObjectSpec(
+        name=d.name,
+        parts=parts,
+        mass=d.mass,
+        friction=d.friction,
+        fragility=d.fragility,
+        rgba=d.rgba,
+        category=d.category,
+        visual_vertices=None if visual is None else np.asarray(visual.vertices, float),
+        visual_faces=None if visual is None else np.asarray(visual.faces, int),
+        meta={"set": SET_NAME, "test_only": True, "note": d.note},
+    )
+    return G.recentre(spec)
+
+
+def asset_dir():
+    import simgrasp
+
+    return simgrasp.ASSETS / "objects" / SET_NAME
+
+
+@lru_cache(maxsize=1)
+def _load_cached() -> tuple[ObjectSpec, ...]:
+    from simgrasp.objects import store
+
+    objs = store.load_folder(asset_dir())
+    names = tuple(o.name for o in objs)
+    if set(names) != set(NAMES):
+        from simgrasp.errors import SimgraspError
+
+        raise SimgraspError(f"{asset_dir()} is out of date (run python -m simgrasp.objects.build_household)")
+    order = {n: i for i, n in enumerate(NAMES)}
+    return tuple(sorted(objs, key=lambda o: order[o.name]))
+
+
+def load_household50() -> list[ObjectSpec]:
+    """The 50 test objects, read from the shipped assets (no CoACD).  Fresh copies each call."""
+    import copy
+
+    return [copy.deepcopy(o) for o in _load_cached()]

@@ -1,0 +1,88 @@
+"""Object sets by name or folder: what protocols call for ``--set NAME`` / ``--objects DIR``.
+
+Named sets:
+
+* ``household50``          the 50 benchmark objects (TEST ONLY, see :mod:`.household`);
+* ``primitives``           the cell's box / cylinder / sphere;
+* ``procedural:SEED[:N]``  N (default 50) procedural training shapes of stream SEED.
+
+Anything else is taken as a folder in the :mod:`.store` format (e.g. written by
+``simgrasp objects import``).  Training-data tooling must pass its objects
+through :func:`require_trainable`, which refuses household50.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Iterable
+
+from simgrasp.errors import SimgraspError
+from simgrasp.objects.spec import ObjectSpec
+
+NAMED_SETS = ("household50", "primitives", "procedural:SEED[:N]")
+#: Sets that must never generate training data.
+TEST_ONLY_SETS = frozenset({"household50"})
+DEFAULT_PROCEDURAL_N = 50
+
+
+def _procedural(name: str) -> list[ObjectSpec]:
+    from simgrasp.objects import procedural
+
+    fields = name.split(":")
+    try:
+        seed = int(fields[1])
+        n = int(fields[2]) if len(fields) > 2 else DEFAULT_PROCEDURAL_N
+        if len(fields) > 3 or n < 1:
+            raise ValueError
+    except (ValueError, IndexError):
+        raise SimgraspError(f"bad procedural set {name!r}: use procedural:SEED or procedural:SEED:N (N >= 1)") from None
+    return procedural.sample(seed, n)
+
+
+def load_object_set(name_or_dir: str | Path) -> list[ObjectSpec]:
+    """The objects of a named set or of a store folder; SimgraspError if unknown or empty."""
+    name = str(name_or_dir)
+    if name == "household50":
+        from simgrasp.objects.household import load_household50
+
+        return load_household50()
+    if name == "primitives":
+        from simgrasp.objects.primitives import PRIMITIVES
+
+        return [factory() for factory in PRIMITIVES.values()]
+    if name.startswith("procedural:"):
+        return _procedural(name)
+    path = Path(name).expanduser()
+    if path.is_dir():
+        from simgrasp.objects import store
+
+        return store.load_folder(path)
+    raise SimgraspError(f"unknown object set {name!r}: use one of {', '.join(NAMED_SETS)} or an existing folder")
+
+
+def find_object(name: str, sets: Iterable[str] = ("primitives", "household50")) -> ObjectSpec:
+    """One object by name from the given sets (first match); SimgraspError if absent."""
+    sets = list(sets)
+    for s in sets:
+        for obj in load_object_set(s):
+            if obj.name == name:
+                return obj
+    raise SimgraspError(f"no object named {name!r} in {', '.join(sets)}")
+
+
+def is_test_only(obj: ObjectSpec) -> bool:
+    """True for an object that must never be used to make training data."""
+    from simgrasp.objects.household import NAMES
+
+    return bool(obj.meta.get("test_only")) or obj.meta.get("set") in TEST_ONLY_SETS or obj.name in NAMES
+
+
+def require_trainable(objects: Iterable[ObjectSpec], what: str = "training data") -> list[ObjectSpec]:
+    """``objects`` as a list, or SimgraspError if any is a test-only (household50) object."""
+    objects = list(objects)
+    bad = [o.name for o in objects if is_test_only(o)]
+    if bad:
+        raise SimgraspError(
+            f"{len(bad)} test-only household50 object(s) ({', '.join(bad[:5])}{'...' if len(bad) > 5 else ''}) "
+            f"cannot be used for {what}: use procedural:SEED or your own objects"
+        )
+    return objects

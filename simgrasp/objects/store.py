@@ -1,0 +1,148 @@
+"""On-disk format of an object set, shared by household50 and imported objects.
+
+An object set is a folder; each object is two files side by side:
+
+``NAME.json``
+    ``{"format": "simgrasp-object/1", "name", "mass", "friction", "fragility",
+    "rgba", "category", "meta", "parts": [...], "visual": bool}``.  A part is
+    ``{"kind", "size", "pos", "quat", "rgba"}``; a mesh part has
+    ``"vertices": "part_K"`` naming an array in the npz instead of a size.
+``NAME.npz``
+    float32 ``part_K`` (N, 3) hull vertices of mesh parts and, when
+    ``visual`` is true, float32 ``visual_vertices`` (V, 3) + int32
+    ``visual_faces`` (F, 3).
+
+Everything is in metres in the object frame (z up, collision bounding box
+centred on the origin).  Other files in the folder (a contact sheet, a
+README) are ignored.  A folder of imported objects is therefore an object set
+exactly like ``assets/objects/household50``.
+"""
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+
+from simgrasp.errors import SimgraspError
+from simgrasp.objects.spec import ObjectSpec, Part
+
+FORMAT = "simgrasp-object/1"
+_NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.\-]{0,63}$")
+
+
+def check_name(name: str) -> str:
+    """Object names become file names and MuJoCo body names: letters, digits, ``_ . -``."""
+    if not isinstance(name, str) or not _NAME_RE.match(name) or "/" in name:
+        raise SimgraspError(f"invalid object name {name!r}: use 1-64 letters, digits, '_', '.' or '-'")
+    return name
+
+
+def _floats(x) -> list[float]:
+    return [float(v) for v in x]
+
+
+def save_object(obj: ObjectSpec, folder: str | Path) -> Path:
+    """Write ``obj`` into ``folder`` (created if needed); returns the json path."""
+    check_name(obj.name)
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    arrays: dict[str, np.ndarray] = {}
+    parts = []
+    for k, p in enumerate(obj.parts):
+        entry = {"kind": p.kind, "pos": _floats(p.pos), "quat": _floats(p.quat),
+                 "rgba": None if p.rgba is None else _floats(p.rgba)}
+        if p.kind == "mesh":
+            arrays[f"part_{k}"] = np.asarray(p.vertices, np.float32)
+            entry["vertices"] = f"part_{k}"
+        else:
+            entry["size"] = _floats(p.size)
+        parts.append(entry)
+    visual = obj.visual_vertices is not None and obj.visual_faces is not None
+    if visual:
+        arrays["visual_vertices"] = np.asarray(obj.visual_vertices, np.float32)
+        arrays["visual_faces"] = np.asarray(obj.visual_faces, np.int32)
+    doc = {
+        "format": FORMAT,
+        "name": obj.name,
+        "mass": float(obj.mass),
+        "friction": float(obj.friction),
+        "fragility": None if obj.fragility is None else float(obj.fragility),
+        "rgba": _floats(obj.rgba),
+        "category": obj.category,
+        "meta": obj.meta,
+        "parts": parts,
+        "visual": visual,
+    }
+    npz = folder / f"{obj.name}.npz"
+    if arrays:
+        np.savez_compressed(npz, **arrays)
+    elif npz.exists():
+        npz.unlink()
+    path = folder / f"{obj.name}.json"
+    path.write_text(json.dumps(doc, indent=1) + "\n")
+    return path
+
+
+def load_object(path: str | Path) -> ObjectSpec:
+    """Read one object from its ``NAME.json`` (and ``NAME.npz``); SimgraspError if malformed."""
+    path = Path(path)
+    try:
+        doc = json.loads(path.read_text())
+    except (OSError, ValueError) as exc:
+        raise SimgraspError(f"cannot read object file {path}: {exc}") from None
+    if not isinstance(doc, dict) or doc.get("format") != FORMAT:
+        raise SimgraspError(f"{path} is not a simgrasp object file (format {FORMAT!r} expected)")
+    try:
+        arrays = {}
+        npz = path.with_suffix(".npz")
+        if npz.exists():
+            with np.load(npz) as z:
+                arrays = {k: z[k] for k in z.files}
+        parts = []
+        for e in doc["parts"]:
+            common = dict(pos=tuple(e["pos"]), quat=tuple(e["quat"]),
+                          rgba=None if e.get("rgba") is None else tuple(e["rgba"]))
+            if e["kind"] == "mesh":
+                parts.append(Part("mesh", vertices=arrays[e["vertices"]].astype(float), **common))
+            else:
+                parts.append(Part(e["kind"], size=tuple(e["size"]), **common))
+        visual = bool(doc.get("visual"))
+        return ObjectSpec(
+            name=check_name(doc["name"]),
+            parts=parts,
+            mass=float(doc["mass"]),
+            friction=float(doc["friction"]),
+            fragility=None if doc.get("fragility") is None else float(doc["fragility"]),
+            rgba=tuple(doc["rgba"]),
+            category=doc.get("category", "imported"),
+            visual_vertices=arrays["visual_vertices"].astype(float) if visual else None,
+            visual_faces=arrays["visual_faces"].astype(np.int64) if visual else None,
+            meta=dict(doc.get("meta") or {}),
+        )
+    except (KeyError, TypeError, ValueError, OSError) as exc:
+        raise SimgraspError(f"malformed object file {path}: {exc!r}") from None
+
+
+def is_object_file(path: Path) -> bool:
+    """True for a ``*.json`` whose content declares the object format (cheap prefix check)."""
+    if path.suffix != ".json" or not path.is_file():
+        return False
+    try:
+        with open(path) as f:
+            head = f.read(200)
+    except OSError:
+        return False
+    return FORMAT in head
+
+
+def load_folder(folder: str | Path) -> list[ObjectSpec]:
+    """All objects stored in ``folder``, sorted by name; SimgraspError if none or missing."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise SimgraspError(f"object folder {folder} does not exist")
+    objs = [load_object(p) for p in sorted(folder.glob("*.json")) if is_object_file(p)]
+    if not objs:
+        raise SimgraspError(f"object folder {folder} holds no simgrasp objects (*.json, format {FORMAT})")
+    return objs
