@@ -59,6 +59,24 @@ def find_peaks(q: np.ndarray, n: int, min_distance: int = 20, threshold: float =
     return np.stack([rr[kept], cc[kept]], axis=1) if kept else np.zeros((0, 2), int)
 
 
+def centre_of_plateau(q: np.ndarray, r: int, c: int, tol: float = 1e-3, radius: int = 32) -> tuple[int, int]:
+    """Move a peak to the middle of its near-flat top (values within ``tol`` of it, connected).
+
+    A labelled grasp region is a strip as long as the jaws; smoothed, its top
+    is flat along the jaw direction and a bare argmax would land on the
+    strip's first row.  The pixel of the plateau nearest its centroid is
+    returned instead (searched within ``radius`` px).
+    """
+    H, W = q.shape
+    y0, x0 = max(r - radius, 0), max(c - radius, 0)
+    win = q[y0:min(r + radius + 1, H), x0:min(c + radius + 1, W)]
+    top = (win >= q[r, c] - tol).astype(np.uint8)
+    _, lab = cv2.connectedComponents(top, connectivity=8)
+    ys, xs = np.nonzero(lab == lab[r - y0, c - x0])
+    k = int(np.argmin((ys - ys.mean()) ** 2 + (xs - xs.mean()) ** 2))
+    return int(ys[k] + y0), int(xs[k] + x0)
+
+
 def decode(q, cos, sin, width, width_scale: float, n_grasps: int = 1, sigma: float = 2.0,
            min_distance: int = 20, threshold: float = 0.2, mu: float = DEFAULT_MU,
            jaw_ratio: float = DEFAULT_JAW_RATIO) -> list[Grasp]:
@@ -68,7 +86,8 @@ def decode(q, cos, sin, width, width_scale: float, n_grasps: int = 1, sigma: flo
     image always gets a top grasp to score).  ``n_grasps > 1``: local maxima
     above ``threshold``, at most ``n_grasps``.  Sorted by quality, best first.
     ``length`` (the jaw size, used to draw and score the rectangle) is
-    ``jaw_ratio * width_open``.
+    ``jaw_ratio * width_open``.  A peak on a flat top (within 1e-3) is moved
+    to the top's middle (:func:`centre_of_plateau`).
     """
     qs = smooth_quality(q, sigma)
     c, s, w = _as_map(cos, "cos"), _as_map(sin, "sin"), _as_map(width, "width")
@@ -82,7 +101,12 @@ def decode(q, cos, sin, width, width_scale: float, n_grasps: int = 1, sigma: flo
     else:
         peaks = find_peaks(qs, n_grasps, min_distance, threshold)
     out = []
+    seen = set()
     for r, col in peaks:
+        r, col = centre_of_plateau(qs, int(r), int(col))
+        if (r, col) in seen:
+            continue
+        seen.add((r, col))
         a = float(wrap_angle(0.5 * np.arctan2(s[r, col], c[r, col])))
         wo = float(max(w[r, col], 0.0) * width_scale)
         out.append(Grasp(x=float(col), y=float(r), angle=a, width_open=wo, width_close=mu * wo,
