@@ -1,0 +1,124 @@
+"""Grasp motion planning: IK waypoints for approach, descent and lift, and joint trajectories.
+
+A top-down grasp (paper eq. 1) fixes the TCP frame: z (approach, out of the
+hand) points down the world -z, the jaws open along the TCP's +-y, which is
+the grasp's yaw direction in the world.  The jaw is symmetric, so yaw and
+yaw + pi are the same grasp; both are planned and the one whose joint motion
+from the current configuration is smaller wins (it keeps joint 7 away from
+its limits for most yaws).
+
+The plan is pre-grasp (``pregrasp_height`` above the grasp), a straight
+descent through IK waypoints, and a straight lift; every waypoint is solved
+with the previous solution as ``q_near`` so the joints move continuously, and
+a jump larger than ``MAX_WAYPOINT_JUMP`` between neighbours (a branch switch
+of the IK) rejects the plan.  Trajectories are joint targets for the arm's
+position servos, one per physics step, with a quintic time scaling (zero
+velocity and acceleration at both ends).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+#: Largest joint change (rad) allowed between two neighbouring Cartesian waypoints.
+MAX_WAYPOINT_JUMP = 0.35
+
+
+def tcp_pose(position, yaw: float) -> np.ndarray:
+    """World pose (4, 4) of the TCP for a top-down grasp at ``position`` with jaw direction ``yaw``."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    T = np.eye(4)
+    T[:3, 0] = (-s, c, 0.0)  # x = y cross z
+    T[:3, 1] = (c, s, 0.0)  # jaws open along TCP y
+    T[:3, 2] = (0.0, 0.0, -1.0)  # approach straight down
+    T[:3, 3] = np.asarray(position, float)
+    return T
+
+
+@dataclass
+class GraspPlan:
+    """Joint waypoints of one grasp: pre-grasp, descent (ends at the grasp), lift (ends at the top)."""
+
+    q_pregrasp: np.ndarray
+    descent: np.ndarray  # (N, 7), first = pre-grasp, last = grasp
+    lift: np.ndarray  # (M, 7), first = grasp, last = lifted
+    yaw: float
+
+
+def _line(T_base_world: np.ndarray, start: np.ndarray, end: np.ndarray, yaw: float, n: int, q_near: np.ndarray):
+    from simgrasp.robot import ik
+
+    qs = []
+    q = q_near
+    for a in np.linspace(0.0, 1.0, n):
+        T = T_base_world @ tcp_pose((1 - a) * start + a * end, yaw)
+        q_new = ik(T, q_near=q)
+        if q_new is None:
+            return None
+        q_new = np.asarray(q_new, float)
+        if qs and np.max(np.abs(q_new - q)) > MAX_WAYPOINT_JUMP:
+            return None
+        qs.append(q_new)
+        q = q_new
+    return np.array(qs)
+
+
+def plan_grasp(
+    position: np.ndarray,
+    yaw: float,
+    q_start: np.ndarray,
+    T_world_base: np.ndarray,
+    pregrasp_height: float = 0.05,
+    lift_height: float = 0.15,
+    waypoint_step: float = 0.01,
+) -> GraspPlan | None:
+    """IK plan for a top-down grasp, or None if some waypoint has no solution (for both yaws)."""
+    from simgrasp.robot import ik
+
+    T_base_world = np.linalg.inv(T_world_base)
+    p = np.asarray(position, float)
+    up = np.array([0.0, 0.0, 1.0])
+    n_desc = max(2, int(np.ceil(pregrasp_height / waypoint_step)) + 1)
+    n_lift = max(2, int(np.ceil(lift_height / waypoint_step)) + 1)
+    best, best_cost = None, np.inf
+    for y in (yaw, yaw + np.pi):
+        y = float(np.arctan2(np.sin(y), np.cos(y)))
+        q_pre = ik(T_base_world @ tcp_pose(p + pregrasp_height * up, y), q_near=np.asarray(q_start, float))
+        if q_pre is None:
+            continue
+        q_pre = np.asarray(q_pre, float)
+        descent = _line(T_base_world, p + pregrasp_height * up, p, y, n_desc, q_pre)
+        if descent is None:
+            continue
+        lift = _line(T_base_world, p, p + lift_height * up, y, n_lift, descent[-1])
+        if lift is None:
+            continue
+        cost = float(np.max(np.abs(q_pre - q_start)))
+        if cost < best_cost:
+            best, best_cost = GraspPlan(q_pre, descent, lift, y), cost
+    return best
+
+
+def quintic(n: int) -> np.ndarray:
+    """n samples of the quintic time scaling s(t) in (0, 1], s(T) = 1, zero end velocity/acceleration."""
+    t = np.arange(1, n + 1) / n
+    return t**3 * (10.0 - 15.0 * t + 6.0 * t**2)
+
+
+def path_trajectory(qs: np.ndarray, n_steps: int) -> np.ndarray:
+    """Joint targets (n_steps, dof) along the polyline ``qs`` (K, dof), quintic in time."""
+    qs = np.atleast_2d(np.asarray(qs, float))
+    n_steps = max(1, int(n_steps))
+    if len(qs) == 1:
+        return np.repeat(qs, n_steps, axis=0)
+    x = quintic(n_steps) * (len(qs) - 1)
+    i = np.minimum(x.astype(int), len(qs) - 2)
+    f = (x - i)[:, None]
+    return (1.0 - f) * qs[i] + f * qs[i + 1]
+
+
+def move_steps(q_from: np.ndarray, q_to: np.ndarray, dt: float, max_speed: float, min_time: float = 0.2) -> int:
+    """Steps for a joint move whose peak speed (1.875 x mean for the quintic) is ``max_speed`` rad/s."""
+    dist = float(np.max(np.abs(np.asarray(q_to) - np.asarray(q_from))))
+    return int(np.ceil(max(min_time, 1.875 * dist / max_speed) / dt))

@@ -1,0 +1,1 @@
+"""Grasp policies: observation (and, for the oracle, ground truth) -> world grasps."""
