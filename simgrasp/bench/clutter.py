@@ -1,0 +1,138 @@
+"""Clutter removal (paper 8.2, in the VGN / GIGA protocol's form): one episode = one trial.
+
+An episode draws ``n_objects`` (15) objects from the set, dumps them from a
+box onto the workspace and then, repeatedly: observe, execute the policy's
+best grasp, take a lifted object out of the scene (and any object pushed out
+of the workspace).  It ends when the workspace is clear, the policy finds no
+grasp, after ``max_consecutive_failures`` (3) failed grasps in a row, or after
+``attempts_factor * n_objects`` (2 x 15) attempts.
+
+Grasp success rate = successes / attempts; declutter rate = objects removed by
+successful grasps / objects drawn.  An attempt is every grasp the policy
+returned and the cell executed (IK failures included: the policy chose it).
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from simgrasp.bench.common import attempt, context, guarded
+from simgrasp.bench.runner import TrialSpec, derive_seed
+
+DEFAULT_EPISODES = 20
+DEFAULT_OBJECTS = 15
+MAX_CONSECUTIVE_FAILURES = 3
+ATTEMPTS_FACTOR = 2
+
+
+def specs(run: dict, ctx_params: dict) -> list[TrialSpec]:
+    out = []
+    for e in range(run["episodes"]):
+        seed = derive_seed(run["seed"], "clutter", e)
+        out.append(TrialSpec(f"ep{e:03d}", seed, {
+            "context": ctx_params, "episode": e, "n_objects": run["n_objects"],
+            "max_consecutive_failures": run["max_consecutive_failures"],
+            "max_attempts": run["attempts_factor"] * run["n_objects"],
+        }))
+    return out
+
+
+def draw_objects(names: list[str], n: int, seed: int) -> list[str]:
+    """The episode's objects: ``n`` distinct names drawn with the episode seed."""
+    rng = np.random.default_rng(derive_seed(seed, "draw"))
+    if n > len(names):
+        raise ValueError(f"cannot draw {n} distinct objects from a set of {len(names)}")
+    return [names[i] for i in sorted(rng.choice(len(names), size=n, replace=False))]
+
+
+def run_episode(spec: TrialSpec) -> dict:
+    p = spec.params
+    meta = {"episode": p["episode"], "n_objects": p["n_objects"]}
+    return guarded(meta, _episode, spec)
+
+
+def _episode(spec: TrialSpec) -> dict:
+    from simgrasp.bench.world import clear_after_grasp, clutter_scene
+    from simgrasp.simulation import SimulationError
+
+    p = spec.params
+    ctx = context(p["context"])
+    names = draw_objects(sorted(ctx.objects), p["n_objects"], spec.seed)
+    cell, dump = clutter_scene(ctx, [ctx.objects[n] for n in names], derive_seed(spec.seed, "dump"))
+    remaining = [n for n in names if n in set(dump["in_workspace"])]
+    left = [n for n in names if n not in remaining]
+    log: list[dict] = []
+    consecutive = 0
+    end = None
+    counts = dict(successes=0, removed=0, collisions=0, drops=0, damage=0, ik_failures=0, sim_errors=0)
+    while end is None:
+        if not remaining:
+            end = "cleared"
+            break
+        if len(log) >= p["max_attempts"]:
+            end = "max_attempts"
+            break
+        k = len(log)
+        rec = attempt(ctx, cell, None, derive_seed(spec.seed, "attempt", k), f"{spec.id}-a{k:02d}")
+        if rec.get("no_grasp"):
+            end = "no_grasp"
+            break
+        rec["attempt"] = k
+        ok = bool(rec.get("success"))
+        counts["successes"] += ok
+        counts["collisions"] += bool(rec.get("collision"))
+        counts["drops"] += bool(rec.get("drop"))
+        counts["damage"] += bool(rec.get("damage"))
+        counts["ik_failures"] += bool(rec.get("ik_failure"))
+        counts["sim_errors"] += bool(rec.get("sim_error"))
+        if rec.get("sim_error"):
+            log.append(rec)
+            end = "sim_error"  # the scene is no longer trustworthy
+            break
+        # What leaves the pile: whatever the gripper holds up (counted as removed only when
+        # the grasp succeeded: a crushed or wrong object is out of the pile but not cleared),
+        # and whatever was pushed out of the workspace.
+        try:
+            gone = clear_after_grasp(cell, remaining)
+        except SimulationError as exc:
+            rec["error"] = f"after the grasp: {exc}"
+            rec["sim_error"] = True
+            counts["sim_errors"] += 1
+            log.append(rec)
+            end = "sim_error"
+            break
+        for n in gone:
+            remaining.remove(n)
+        if ok:
+            counts["removed"] += len(gone)
+        pushed = [n for n in remaining if not cell.in_workspace(n)]
+        for n in pushed:
+            cell.remove_object(n)
+            remaining.remove(n)
+            left.append(n)
+        rec["removed_objects"] = gone
+        rec["pushed_out"] = pushed
+        log.append(rec)
+        consecutive = 0 if ok else consecutive + 1
+        if consecutive >= p["max_consecutive_failures"]:
+            end = "consecutive_failures"
+    return {
+        "objects": names,
+        "n_objects": len(names),
+        "dump": {k: v for k, v in dump.items() if k != "in_workspace"},
+        "left_workspace": len(left),
+        "left_workspace_objects": left,
+        "attempts": len(log),
+        "end_reason": end,
+        "remaining": remaining,
+        "attempt_log": log,
+        "success": counts["removed"] == len(names),  # the runner's progress bar shows the share of clear tables
+        **counts,
+    }
+
+
+def run(run_cfg: dict, ctx_params: dict, out_dir: Path, workers: int, command: list[str], progress: bool = True) -> dict:
+    from simgrasp.bench.protocol import execute
+
+    return execute(run_cfg, specs(run_cfg, ctx_params), run_episode, out_dir, workers, command, progress)

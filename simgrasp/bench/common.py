@@ -1,0 +1,141 @@
+"""What every protocol shares: the per-worker context and one grasp attempt.
+
+A trial function runs in a worker process and gets only its ``TrialSpec``;
+``spec.params["context"]`` says which policy, objects, mu and width mode the
+run uses.  Building the policy (a network) and loading the object set is done
+once per worker process and cached here; every trial then starts from a
+freshly reset cell and its own seed, so a worker's history cannot leak into
+a result (checked by the tests: 1 and 2 workers give identical records).
+"""
+from __future__ import annotations
+
+import json
+import re
+import time
+import traceback
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from simgrasp.bench.runner import derive_seed
+from simgrasp.errors import SimgraspError
+
+#: Share of trials whose observation and grasp are kept for pictures (successes, failures).
+PICTURE_RATE_SUCCESS = 0.04
+PICTURE_RATE_FAILURE = 0.30
+
+
+def safe_name(text: str) -> str:
+    """A file-name-safe version of a trial id or object name."""
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", text)
+
+
+def load_objects(name_or_dir: str) -> list:
+    """The object set behind ``--set NAME`` / ``--objects DIR`` (one-line error if it cannot be loaded)."""
+    from simgrasp.objects.library import load_object_set
+
+    try:
+        objs = list(load_object_set(name_or_dir))
+    except SimgraspError:
+        raise
+    except (FileNotFoundError, KeyError, ValueError) as exc:
+        raise SimgraspError(f"cannot load object set {name_or_dir!r}: {exc}") from None
+    if not objs:
+        raise SimgraspError(f"object set {name_or_dir!r} is empty")
+    return objs
+
+
+@dataclass
+class WorkerContext:
+    """The policy and objects of one run, built once per worker process."""
+
+    key: str
+    params: dict
+    policy: Any
+    objects: dict[str, Any]
+    cells: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def pictures(self) -> Path | None:
+        d = self.params.get("pictures_dir")
+        return Path(d) if d else None
+
+
+_CONTEXTS: dict[str, WorkerContext] = {}
+
+
+def context(params: dict) -> WorkerContext:
+    """The cached :class:`WorkerContext` for ``params`` (policy spec, objects, mu, width)."""
+    from simgrasp.policies.registry import PolicySpec, build_policy
+
+    key = json.dumps(params, sort_keys=True)
+    ctx = _CONTEXTS.get(key)
+    if ctx is None:
+        policy = build_policy(PolicySpec.from_dict(params["policy"]), mu=params["mu"], width=params["width"])
+        objects = {o.name: o for o in load_objects(params["objects"])}
+        if len(_CONTEXTS) > 8:  # a mu sweep makes one per mu; never let them pile up
+            _CONTEXTS.clear()
+        ctx = _CONTEXTS[key] = WorkerContext(key, params, policy, objects)
+    return ctx
+
+
+def guarded(meta: dict, fn, *args) -> dict:
+    """``fn(*args)`` with ``meta`` (object, pose...) added; a crash becomes a recorded failure.
+
+    The runner records crashes too, but without knowing the trial's object;
+    here the record keeps it, so per-object tables stay right.  Bad input
+    (SimgraspError) still stops the run.
+    """
+    try:
+        rec = fn(*args)
+    except SimgraspError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - one broken trial must not lose the run
+        rec = {"success": False, "sim_error": True, "crash": True, "status": "crash",
+               "error": f"{type(exc).__name__}: {exc}", "traceback": traceback.format_exc(limit=6)}
+    rec.update(meta)
+    return rec
+
+
+def picture_wanted(seed: int, success: bool, params: dict) -> bool:
+    """Deterministic sample (from the trial seed) of the attempts whose pictures are kept."""
+    u = derive_seed(seed, "picture") / 2.0**32
+    rate = params.get("picture_rate_success", PICTURE_RATE_SUCCESS) if success else params.get(
+        "picture_rate_failure", PICTURE_RATE_FAILURE)
+    return u < rate
+
+
+def attempt(ctx: WorkerContext, cell: Any, target: str | None, seed: int, pic_id: str) -> dict:
+    """Observe, plan, execute the best grasp; one JSON-ready record.
+
+    ``target``: the object whose lift counts as success; None (clutter, where
+    an image policy does not say which object it aims at) lets the cell take
+    the object the jaws squeeze hardest at the end of closing.
+    """
+    obs = cell.observe()
+    t0 = time.perf_counter()
+    grasps = ctx.policy.plan(obs, cell)
+    plan_time = time.perf_counter() - t0
+    rec: dict[str, Any] = {"plan_time": round(plan_time, 6)}
+    if not grasps:
+        rec.update(success=False, no_grasp=True, status="no_grasp", target=target)
+        return rec
+    g = grasps[0]
+    outcome = cell.execute(g, target)
+    rec.update(outcome.to_dict())
+    rec["grasp"] = g.to_dict()
+    rec["n_candidates"] = len(grasps)
+    try:
+        from simgrasp.grasp.world import to_image
+
+        ig = to_image(g, obs.camera)
+        rec["image_grasp"] = {k: round(float(v), 3) for k, v in vars(ig).items() if v is not None}
+    except (SimgraspError, ValueError, FloatingPointError):
+        ig = None
+    if ig is not None and ctx.pictures is not None and picture_wanted(seed, bool(rec.get("success")), ctx.params):
+        from simgrasp.bench.pictures import save_observation
+
+        rec["picture"] = save_observation(ctx.pictures / f"{safe_name(pic_id)}.obs.png", obs.rgb, ig)
+    return rec

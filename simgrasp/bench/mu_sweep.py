@@ -1,0 +1,34 @@
+"""The mu test (paper 7.1): w_c = mu * w_o for mu in {0.1, ..., 0.5}, 100 grasps each.
+
+Every mu grasps the same scenes (the single-object protocol's poses: the
+seed of a scene does not depend on mu), so differences between mu values are
+paired comparisons, not different luck.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+from simgrasp.bench import single
+from simgrasp.bench.runner import TrialSpec
+
+DEFAULT_MUS = (0.1, 0.2, 0.3, 0.4, 0.5)
+DEFAULT_TRIALS = 100
+
+
+def mu_key(mu: float) -> str:
+    return f"{mu:g}"
+
+
+def specs(run: dict, ctx_params: dict) -> list[TrialSpec]:
+    out = []
+    for mu in run["mus"]:
+        ctx = dict(ctx_params, mu=mu)
+        for s in single.specs(run, ctx, id_prefix=f"mu{mu_key(mu)}-"):
+            out.append(TrialSpec(s.id, s.seed, dict(s.params, mu_key=mu_key(mu))))
+    return out
+
+
+def run(run_cfg: dict, ctx_params: dict, out_dir: Path, workers: int, command: list[str], progress: bool = True) -> dict:
+    from simgrasp.bench.protocol import execute
+
+    return execute(run_cfg, specs(run_cfg, ctx_params), single.run_trial, out_dir, workers, command, progress)

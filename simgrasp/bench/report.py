@@ -1,0 +1,201 @@
+"""``report.md`` of a run folder, regenerated from its files alone (``simgrasp bench report RUN_DIR``).
+
+Tables are shaped like the paper's table 5 (single objects) and table 6
+(clutter), with the paper's rows beside ours and marked as real-robot
+results; plots and figure-5-style grasp pictures are (re)drawn next to it.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+from simgrasp.bench import paper, plots, runfolder
+from simgrasp.bench.pictures import render_picture
+from simgrasp.bench.runner import read_results
+from simgrasp.errors import SimgraspError
+
+#: Pictures shown in a report: failures first, then successes.
+MAX_FAILURE_PICTURES = 4
+MAX_SUCCESS_PICTURES = 4
+
+
+def _pct(num: int, den: int) -> str:
+    return f"{100.0 * num / den:.1f}" if den else "n/a"
+
+
+def _policy_name(run: dict) -> str:
+    from simgrasp.policies.registry import PolicySpec
+
+    return PolicySpec.from_dict(run["policy"]).slug
+
+
+def _setting(run: dict) -> str:
+    mu = f", mu {run['mu']:g}" if "mu" in run and run.get("width") == "adaptive" else ""
+    return f"{_policy_name(run)}, {run['width']} width{mu}"
+
+
+def _header(title: str, cfg: dict) -> list[str]:
+    run, prov = cfg["run"], cfg.get("provenance", {})
+    m = prov.get("machine", {})
+    return [
+        f"# {title}",
+        "",
+        f"Simulated in MuJoCo (simgrasp {prov.get('simgrasp_version', '?')}, commit "
+        f"`{prov.get('git_commit') or 'unknown'}`), policy **{_setting(run)}**, object set `{run['objects']}`, "
+        f"seed {run['seed']}.",
+        "",
+        f"Run on {m.get('host', '?')} ({m.get('platform', '?')}, {m.get('cpus', '?')} CPUs), "
+        f"started {prov.get('created', '?')}, last run {prov.get('date', '?')}. Rerun (resumes if unfinished):",
+        "",
+        "```",
+        prov.get("command", "?"),
+        "```",
+        "",
+    ]
+
+
+def _counts_table(rows: list[tuple[str, dict]], first: str) -> list[str]:
+    cols = [("trials", "trials"), ("success", "success"), ("collision", "collision"), ("table_contact", "table contact"),
+            ("drop", "drop"), ("damage", "damage"), ("ik_failure", "IK failure"), ("sim_error", "sim error"),
+            ("no_grasp", "no grasp")]
+    out = [f"| {first} | " + " | ".join(c[1] for c in cols) + " | success (%) |",
+           "|" + "---|" * (len(cols) + 2)]
+    for name, c in rows:
+        out.append(f"| {name} | " + " | ".join(str(c.get(k, 0)) for k, _ in cols) + f" | {_pct(c['success'], c['trials'])} |")
+    return out
+
+
+def _pictures(run_dir: Path, records: list[dict]) -> list[str]:
+    """Draw the report's grasp pictures from the saved crops; markdown lines."""
+    pics = []
+    for rec in records:
+        for a in rec.get("attempt_log", [rec]):
+            if a.get("picture") and a.get("image_grasp"):
+                pics.append((rec["id"] + (f" attempt {a['attempt']}" if "attempt" in a else ""), a))
+    fails = [p for p in pics if not p[1].get("success")][:MAX_FAILURE_PICTURES]
+    oks = [p for p in pics if p[1].get("success")][:MAX_SUCCESS_PICTURES]
+    if not fails and not oks:
+        return ["No grasp pictures were kept in this run."]
+    lines = ["Style of the paper's figure 5: the blue rectangle is the opening width w_o as the gripper approaches, "
+             "the red \"I\" the closing width w_c it is commanded to close to.", ""]
+    pdir = run_dir / runfolder.PICTURES
+    for label, a in fails + oks:
+        obs = pdir / a["picture"]["file"]
+        if not obs.exists():
+            continue
+        out = obs.with_name(obs.name.replace(".obs.png", ".png"))
+        status = a.get("status", "miss")
+        target = a.get("target") or "?"
+        render_picture(obs, a["image_grasp"], a["picture"]["box"], out, caption=f"{label}: {status}")
+        lines.append(f"![{label}: {status} ({target})]({runfolder.PICTURES}/{out.name})")
+    return lines
+
+
+def _timing(run_dir: Path) -> list[str]:
+    p = run_dir / runfolder.TIMING
+    if not p.exists():
+        return []
+    t = runfolder.read_json(p)
+    return ["## Timing", "",
+            f"Last invocation: {t['wall_time_this_invocation_s']:.1f} s wall with {t['workers']} worker(s) for "
+            f"{t['trials']} trials; mean {t['trial_wall_time_mean_s']:.2f} s per trial in a worker "
+            f"(not deterministic, kept out of summary.json).", ""]
+
+
+def _single(run_dir: Path, cfg: dict, s: dict) -> list[str]:
+    run = cfg["run"]
+    tot = s["total"]
+    lines = _header(f"Single-object grasping: {_setting(run)}", cfg)
+    lines += ["## Table 5 (shape of the paper's): household objects", "",
+              "| Authors | Accuracy (%) | Where |", "|---|---|---|"]
+    lines += [f"| {a} | {v:g} | real robot (paper, table 5) |" for a, v in paper.TABLE5]
+    lines += [f"| **simgrasp: {_setting(run)}** | **{_pct(tot['success'], tot['trials'])}** "
+              f"({tot['success']}/{tot['trials']}) | simulation (this run) |", ""]
+    lines += ["## Outcomes", ""] + _counts_table([("all", tot)], "") + [""]
+    lines += ["Flags are not exclusive (a grasp can collide and still succeed); `status` counts each trial once: "
+              + ", ".join(f"{k} {v}" for k, v in tot["status"].items()) + ".", ""]
+    lines += ["## Per category", ""] + _counts_table(list(s["per_category"].items()), "category") + [""]
+    plots.per_object_success(s, run_dir / "plots" / "per_object_success.png", f"Success per object: {_setting(run)}")
+    lines += ["## Per object", "", "![success per object](plots/per_object_success.png)", ""]
+    lines += _counts_table(list(s["per_object"].items()), "object") + [""]
+    return lines
+
+
+def _mu_sweep(run_dir: Path, cfg: dict, s: dict) -> list[str]:
+    run = cfg["run"]
+    lines = _header(f"mu sweep (w_c = mu * w_o): {_policy_name(run)}", cfg)
+    lines += ["## Success, damage and drops per mu", "",
+              "| mu | trials | success (%) | damage (%) | drop (%) | collision | IK failure | sim error |",
+              "|---|---|---|---|---|---|---|---|"]
+    for mu in sorted(s["per_mu"], key=float):
+        c = s["per_mu"][mu]
+        lines.append(f"| {mu} | {c['trials']} | {_pct(c['success'], c['trials'])} | {_pct(c['damage'], c['trials'])} | "
+                     f"{_pct(c['drop'], c['trials'])} | {c['collision']} | {c['ik_failure']} | {c['sim_error']} |")
+    plots.mu_curves(s, run_dir / "plots" / "mu_sweep.png", f"mu sweep: {_policy_name(run)}")
+    lines += ["", "![mu sweep](plots/mu_sweep.png)", "", f"Paper (real robot, section 7.1): {paper.MU_TEST}", ""]
+    cats = sorted({c for per in s["per_mu_category"].values() for c in per})
+    mus = sorted(s["per_mu"], key=float)
+    lines += ["## Success per category and mu (%)", "", "| category | " + " | ".join(f"mu {m}" for m in mus) + " |",
+              "|" + "---|" * (len(mus) + 1)]
+    for cat in cats:
+        cells = []
+        for m in mus:
+            c = s["per_mu_category"][m].get(cat)
+            cells.append(f"{_pct(c['success'], c['trials'])} ({c['damage']} dmg, {c['drop']} drop)" if c else "")
+        lines.append(f"| {cat} | " + " | ".join(cells) + " |")
+    return lines + [""]
+
+
+def _clutter(run_dir: Path, cfg: dict, s: dict) -> list[str]:
+    run = cfg["run"]
+    t = s["total"]
+    adaptive = run["width"] == "adaptive"
+    lines = _header(f"Clutter removal: {_setting(run)}", cfg)
+    lines += ["## Table 6 (shape of the paper's): objects in clutter", "",
+              "| Authors | Accuracy (%) | Adaptive grasping width | Where |", "|---|---|---|---|"]
+    lines += [f"| {a} | {v:g} | {'YES' if ad else 'NO'} | real robot (paper, table 6) |" for a, v, ad in paper.TABLE6]
+    lines += [f"| **simgrasp: {_setting(run)}** | **{_pct(t['successes'], t['attempts'])}** "
+              f"({t['successes']}/{t['attempts']}) | {'YES' if adaptive else 'NO'} | simulation (this run) |", ""]
+    lines += ["Accuracy is the grasp success rate, successes / attempts, as in the paper (281/300).", ""]
+    lines += ["## Overall", "",
+              "| episodes | objects | attempts | successes | grasp success (%) | removed | declutter (%) | "
+              "collisions | drops | damage | IK failures | sim errors | left workspace |",
+              "|" + "---|" * 13,
+              f"| {t['episodes']} | {t['n_objects']} | {t['attempts']} | {t['successes']} | "
+              f"{_pct(t['successes'], t['attempts'])} | {t['removed']} | {_pct(t['removed'], t['n_objects'])} | "
+              f"{t['collisions']} | {t['drops']} | {t['damage']} | {t['ik_failures']} | {t['sim_errors']} | "
+              f"{t['left_workspace']} |", "",
+              "Episodes ended by: " + ", ".join(f"{k} {v}" for k, v in t["end_reasons"].items()) + ".", ""]
+    plots.clutter_episodes(s, run_dir / "plots" / "clutter_episodes.png", f"Clutter: {_setting(run)}")
+    lines += ["## Per episode", "", "![episodes](plots/clutter_episodes.png)", "",
+              "| episode | objects | attempts | successes | grasp success (%) | removed | declutter (%) | collisions | "
+              "drops | damage | left workspace | end |", "|" + "---|" * 12]
+    for r in s["episodes"]:
+        lines.append(f"| {r['id']} | {r['n_objects']} | {r['attempts']} | {r['successes']} | "
+                     f"{_pct(r['successes'], r['attempts'])} | {r['removed']} | {_pct(r['removed'], r['n_objects'])} | "
+                     f"{r['collisions']} | {r['drops']} | {r['damage']} | {r['left_workspace']} | {r['end_reason']} |")
+    return lines + [""]
+
+
+_BUILDERS = {"single": _single, "mu-sweep": _mu_sweep, "clutter": _clutter}
+
+
+def write_report(run_dir: Path) -> Path:
+    """(Re)write ``report.md``, its plots and pictures from the files of ``run_dir``."""
+    run_dir = Path(run_dir)
+    if not (run_dir / runfolder.CONFIG).exists():
+        raise SimgraspError(f"{run_dir} is not a simgrasp run folder (no {runfolder.CONFIG})")
+    cfg = runfolder.read_json(run_dir / runfolder.CONFIG)
+    s = runfolder.read_json(run_dir / runfolder.SUMMARY)
+    protocol = cfg["run"]["protocol"]
+    if protocol not in _BUILDERS:
+        raise SimgraspError(f"{run_dir}: unknown protocol {protocol!r}")
+    lines = _BUILDERS[protocol](run_dir, cfg, s)
+    records = list(read_results(run_dir / runfolder.TRIALS).values())
+    lines += ["## Grasp pictures", ""] + _pictures(run_dir, sorted(records, key=lambda r: r["id"])) + [""]
+    lines += _timing(run_dir)
+    lines += ["Results are simulated (MuJoCo physics, simulated Panda and Franka Hand, household50 models); the "
+              "paper's numbers are real-robot results on the authors' objects and are shown for the shape of the "
+              "comparison only.", ""]
+    out = run_dir / runfolder.REPORT
+    out.write_text("\n".join(lines))
+    return out

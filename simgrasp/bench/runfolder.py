@@ -1,0 +1,115 @@
+"""A benchmark run folder: config.json, trials.jsonl, summary.json, timing.json, report.md, plots, pictures.
+
+``config.json`` holds two parts: ``run``, everything that determines the
+results (protocol, policy and checkpoint hash, object set, mu, width, seed,
+counts), and ``provenance``, how and where it was run (the command line to
+rerun it, version, git commit, machine, dates).  Starting a command again on
+an existing folder resumes it only when ``run`` is identical; a changed
+setting would otherwise mix two experiments in one results file.
+"""
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import os
+import platform
+import shlex
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+from simgrasp.errors import SimgraspError
+
+CONFIG = "config.json"
+TRIALS = "trials.jsonl"
+SUMMARY = "summary.json"
+TIMING = "timing.json"
+REPORT = "report.md"
+PICTURES = "pictures"
+
+
+def write_json(path: Path, obj: Any) -> None:
+    """Deterministic JSON (sorted keys, fixed indent), written atomically."""
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(json.dumps(obj, indent=2, sort_keys=True) + "\n")
+    os.replace(tmp, path)
+
+
+def read_json(path: Path) -> Any:
+    try:
+        return json.loads(Path(path).read_text())
+    except FileNotFoundError:
+        raise SimgraspError(f"not found: {path}") from None
+    except json.JSONDecodeError as exc:
+        raise SimgraspError(f"{path} is not valid JSON: {exc}") from None
+
+
+def git_commit() -> str | None:
+    """The checkout's commit (with ``-dirty`` when tracked files changed), or None outside git."""
+    import simgrasp
+
+    try:
+        rev = subprocess.run(["git", "rev-parse", "HEAD"], cwd=simgrasp.ROOT, capture_output=True, text=True, timeout=10)
+        if rev.returncode != 0:
+            return None
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=simgrasp.ROOT,
+                               capture_output=True, text=True, timeout=10)
+        return rev.stdout.strip() + ("-dirty" if dirty.stdout.strip() else "")
+    except (OSError, subprocess.SubprocessError):
+        return None
+
+
+def provenance(command: list[str]) -> dict:
+    import simgrasp
+
+    versions = {"python": platform.python_version()}
+    for mod in ("mujoco", "numpy", "torch"):
+        m = sys.modules.get(mod)
+        if m is not None:
+            versions[mod] = getattr(m, "__version__", "?")
+    return {
+        "command": shlex.join(command),
+        "argv": shlex.join(sys.argv),
+        "cwd": os.getcwd(),
+        "simgrasp_version": simgrasp.__version__,
+        "git_commit": git_commit(),
+        "versions": versions,
+        "machine": {"host": platform.node(), "platform": platform.platform(), "cpus": os.cpu_count(),
+                    "processor": platform.processor() or platform.machine()},
+        "date": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M:%S UTC"),
+    }
+
+
+def _diff(a: dict, b: dict, prefix: str = "") -> list[str]:
+    out = []
+    for k in sorted(set(a) | set(b)):
+        va, vb = a.get(k, "<unset>"), b.get(k, "<unset>")
+        if isinstance(va, dict) and isinstance(vb, dict):
+            out += _diff(va, vb, f"{prefix}{k}.")
+        elif va != vb:
+            out.append(f"{prefix}{k}: {va} -> {vb}")
+    return out
+
+
+def prepare(out_dir: Path, run: dict, command: list[str]) -> Path:
+    """Create or reopen ``out_dir`` for ``run``; refuse to resume a folder made with other settings."""
+    out_dir = Path(out_dir)
+    cfg_path = out_dir / CONFIG
+    prov = provenance(command)
+    if cfg_path.exists():
+        old = read_json(cfg_path)
+        changed = _diff(old.get("run", {}), json.loads(json.dumps(run)))
+        if changed:
+            raise SimgraspError(
+                f"{out_dir} holds a run with other settings ({'; '.join(changed[:3])}): "
+                f"rerun with its own command or choose another --out"
+            )
+        prov["created"] = old.get("provenance", {}).get("created", old.get("provenance", {}).get("date"))
+    else:
+        if out_dir.exists() and (out_dir / TRIALS).exists():
+            raise SimgraspError(f"{out_dir} has {TRIALS} but no {CONFIG}: not a simgrasp run folder")
+        out_dir.mkdir(parents=True, exist_ok=True)
+        prov["created"] = prov["date"]
+    write_json(cfg_path, {"run": run, "provenance": prov})
+    return out_dir

@@ -1,0 +1,62 @@
+"""Single-object protocol (paper 8.1): every object alone on the table at seeded poses.
+
+By default household50 x 10 poses = 500 trials, EDINet-RGBD, mu = 0.4.  Trial
+k of a run takes object ``k % n_objects`` at pose ``k // n_objects``, so a
+short run (``--trials 20``) covers different objects before repeating one.
+A pose's seed depends only on the run seed, the object and the pose number:
+the mu sweep and the width ablation see exactly the same scenes.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from simgrasp.bench.common import attempt, context, guarded, safe_name
+from simgrasp.bench.runner import TrialSpec, derive_seed
+
+DEFAULT_POSES = 10
+DEFAULT_MU = 0.4
+
+
+def pose_seed(run_seed: int, obj: str, pose: int) -> int:
+    return derive_seed(run_seed, "pose", obj, pose)
+
+
+def trial_plan(names: list[str], trials: int) -> list[tuple[str, int]]:
+    """(object, pose) of each trial: round robin over the objects."""
+    n = len(names)
+    return [(names[k % n], k // n) for k in range(trials)]
+
+
+def specs(run: dict, ctx_params: dict, id_prefix: str = "") -> list[TrialSpec]:
+    out = []
+    for name, pose in trial_plan(run["object_names"], run["trials"]):
+        tid = f"{id_prefix}{safe_name(name)}-p{pose:02d}"
+        out.append(TrialSpec(tid, pose_seed(run["seed"], name, pose),
+                             {"context": ctx_params, "object": name, "pose": pose}))
+    return out
+
+
+def run_trial(spec: TrialSpec) -> dict:
+    """One single-object grasp: reset, place the object at its seeded pose, settle, observe, plan, execute."""
+    from simgrasp.bench.world import single_object_scene
+
+    ctx = context(spec.params["context"])
+    name = spec.params["object"]
+    obj = ctx.objects[name]
+    meta = {"object": name, "category": getattr(obj, "category", None), "pose": spec.params["pose"]}
+    if "mu_key" in spec.params:
+        meta["mu_key"] = spec.params["mu_key"]
+
+    def trial() -> dict:
+        cell = single_object_scene(ctx, obj, np.random.default_rng(spec.seed))
+        return attempt(ctx, cell, name, spec.seed, spec.id)
+
+    return guarded(meta, trial)
+
+
+def run(run_cfg: dict, ctx_params: dict, out_dir: Path, workers: int, command: list[str], progress: bool = True) -> dict:
+    from simgrasp.bench.protocol import execute
+
+    return execute(run_cfg, specs(run_cfg, ctx_params), run_trial, out_dir, workers, command, progress)

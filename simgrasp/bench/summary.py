@@ -1,0 +1,109 @@
+"""Aggregation of trial records into the deterministic ``summary.json``.
+
+Only outcome fields enter a summary (never wall-clock times), so the same
+trials give the same file byte for byte, whatever the machine or the number
+of workers; timings go to ``timing.json``.
+"""
+from __future__ import annotations
+
+from collections import defaultdict
+from typing import Iterable
+
+#: Outcome flags counted for every grasp attempt (``no_grasp``: the policy found none).
+FLAGS = ("success", "collision", "table_contact", "drop", "damage", "ik_failure", "sim_error", "no_grasp")
+
+
+def _rate(num: int, den: int) -> float | None:
+    return round(num / den, 6) if den else None
+
+
+def count(records: Iterable[dict]) -> dict:
+    """Counts of every flag over grasp records, the success rate, and the status breakdown."""
+    recs = list(records)
+    out: dict = {"trials": len(recs)}
+    for f in FLAGS:
+        out[f] = sum(bool(r.get(f)) for r in recs)
+    out["success_rate"] = _rate(out["success"], len(recs))
+    status: dict[str, int] = defaultdict(int)
+    for r in recs:
+        status["no_grasp" if r.get("no_grasp") else r.get("status", "sim_error" if r.get("sim_error") else "miss")] += 1
+    out["status"] = dict(sorted(status.items()))
+    return out
+
+
+def group(records: Iterable[dict], key: str) -> dict[str, dict]:
+    """:func:`count` per value of ``key``, keys sorted."""
+    groups: dict[str, list[dict]] = defaultdict(list)
+    for r in records:
+        groups[str(r.get(key))].append(r)
+    return {k: count(v) for k, v in sorted(groups.items())}
+
+
+def summarize_single(records: list[dict], config: dict) -> dict:
+    """Single-object protocol: totals, per object and per category."""
+    return {
+        "protocol": "single",
+        "policy": config["policy"]["name"],
+        "width": config["width"],
+        "mu": config["mu"],
+        "total": count(records),
+        "per_object": group(records, "object"),
+        "per_category": group(records, "category"),
+    }
+
+
+def summarize_mu_sweep(records: list[dict], config: dict) -> dict:
+    """mu sweep: totals per mu (keys are the mu values as text, e.g. "0.4")."""
+    per_mu = group(records, "mu_key")
+    return {
+        "protocol": "mu-sweep",
+        "policy": config["policy"]["name"],
+        "width": config["width"],
+        "mus": config["mus"],
+        "per_mu": per_mu,
+        "per_mu_category": {
+            mu: group([r for r in records if r.get("mu_key") == mu], "category") for mu in per_mu
+        },
+    }
+
+
+EPISODE_KEYS = ("attempts", "successes", "removed", "collisions", "drops", "damage", "ik_failures",
+                "sim_errors", "left_workspace")
+
+
+def episode_row(ep: dict) -> dict:
+    """One clutter episode's line of the summary, from its record."""
+    row = {k: int(ep.get(k, 0)) for k in EPISODE_KEYS}
+    row["id"] = ep["id"]
+    row["n_objects"] = int(ep.get("n_objects", 0))
+    row["end_reason"] = ep.get("end_reason") or ("crash" if ep.get("crash") else "unknown")
+    row["grasp_success_rate"] = _rate(row["successes"], row["attempts"])
+    row["declutter_rate"] = _rate(row["removed"], row["n_objects"])
+    return row
+
+
+def summarize_clutter(records: list[dict], config: dict) -> dict:
+    """Clutter removal: per episode and overall (GSR = successes / attempts, DR = removed / objects)."""
+    rows = [episode_row(r) for r in records]
+    tot = {k: sum(r[k] for r in rows) for k in EPISODE_KEYS}
+    tot["episodes"] = len(rows)
+    tot["n_objects"] = sum(r["n_objects"] for r in rows)
+    tot["grasp_success_rate"] = _rate(tot["successes"], tot["attempts"])
+    tot["declutter_rate"] = _rate(tot["removed"], tot["n_objects"])
+    ends: dict[str, int] = defaultdict(int)
+    for r in rows:
+        ends[r["end_reason"]] += 1
+    tot["end_reasons"] = dict(sorted(ends.items()))
+    attempts = [a for r in records for a in r.get("attempt_log", [])]
+    return {
+        "protocol": "clutter",
+        "policy": config["policy"]["name"],
+        "width": config["width"],
+        "mu": config["mu"],
+        "total": tot,
+        "attempts": count(attempts),
+        "episodes": rows,
+    }
+
+
+SUMMARIZERS = {"single": summarize_single, "mu-sweep": summarize_mu_sweep, "clutter": summarize_clutter}

@@ -1,0 +1,77 @@
+"""The protocols' view of the cell: building scenes, and what leaves a pile after a grasp.
+
+Keeps the protocol modules free of MuJoCo details, the way VGN separates its
+simulation from its clutter-removal loop.
+"""
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+#: Cells kept per worker for single-object trials (one per object; each holds a GL context).
+_MAX_CELLS = 4
+
+
+def _cell(ctx: Any, key: str, objects: list) -> Any:
+    from simgrasp.simulation import Cell
+
+    cell = ctx.cells.get(key)
+    if cell is None:
+        while len(ctx.cells) >= _MAX_CELLS:
+            ctx.cells.pop(next(iter(ctx.cells))).close()
+        cell = ctx.cells[key] = Cell(objects)
+    return cell
+
+
+def single_object_scene(ctx: Any, obj: Any, rng: np.random.Generator) -> Any:
+    """A reset cell with ``obj`` alone at a seeded stable pose in the workspace, settled."""
+    try:
+        from simgrasp.objects.placement import place_single
+    except ImportError:  # TEMPORARY until issue 3's placement lands
+        place_single = _tmp_place_single
+    cell = _cell(ctx, obj.name, [obj])
+    cell.reset()
+    place_single(cell, obj.name, rng)
+    return cell
+
+
+def _tmp_place_single(cell, name, rng):
+    ws = cell.workspace
+    m = 0.08
+    x = rng.uniform(ws.center[0] - ws.half[0] + m, ws.center[0] + ws.half[0] - m)
+    y = rng.uniform(ws.center[1] - ws.half[1] + m, ws.center[1] + ws.half[1] - m)
+    yaw = rng.uniform(-np.pi, np.pi)
+    q = (np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2))
+    cell.set_object_pose(name, (x, y, cell.resting_height(name, q) + 0.002), q)
+    cell.settle()
+
+
+def clutter_scene(ctx: Any, objects: list, seed: int) -> tuple[Any, dict]:
+    """A fresh cell with ``objects`` dumped from a box; returns (cell, dump report with ``in_workspace``)."""
+    from simgrasp.objects.placement import dump_clutter
+    from simgrasp.simulation import Cell
+
+    for c in list(ctx.cells):
+        ctx.cells.pop(c).close()
+    cell = ctx.cells["clutter"] = Cell(objects)
+    cell.reset()
+    report = dump_clutter(cell, [o.name for o in objects], np.random.default_rng(seed))
+    info = dict(report) if isinstance(report, dict) else dict(vars(report))
+    info["in_workspace"] = [n for n in cell.active_objects() if cell.in_workspace(n)]
+    return cell, info
+
+
+def clear_after_grasp(cell: Any, remaining: list[str]) -> list[str]:
+    """Take out of the scene every object held above the table after a grasp; arm home; settle.
+
+    An object counts as held when its lowest point is at least the cell's
+    success height above the table (the outcome's own criterion).
+    """
+    h = cell.config.success_height
+    held = [n for n in remaining if cell.bottom_height(n) >= h]
+    for n in held:
+        cell.remove_object(n)
+    cell.go_home()
+    cell.settle()
+    return held

@@ -1,0 +1,171 @@
+"""``simgrasp bench single|clutter|mu-sweep|report``: the paper's experiments in simulation.
+
+Every protocol writes a run folder (``--out``, default ``runs/<protocol>-<policy>-...``)
+with config.json, trials.jsonl, summary.json, timing.json, report.md, plots/ and
+pictures/.  Running the same command again resumes an interrupted run; the
+results do not depend on ``--workers``.
+"""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+DEFAULT_SET = "household50"
+
+
+def _common(p: argparse.ArgumentParser, trials_help: str | None) -> None:
+    p.add_argument("--policy", default="edinet",
+                   help="edinet (default; needs models/edinet_rgbd.pt), edinet-rgb, edinet-d, ggcnn, grconvnet, "
+                        "oracle, or module:function / file.py:function for your own detector "
+                        "function(rgb, depth, K) -> list[Grasp] (see examples/my_policy.py)")
+    p.add_argument("--checkpoint", default=None, help="checkpoint for a network policy (default models/<policy>.pt)")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--set", dest="object_set", default=None, help=f"built-in object set (default {DEFAULT_SET})")
+    g.add_argument("--objects", dest="objects_dir", default=None,
+                   help="folder of imported objects (simgrasp objects import ... --out DIR)")
+    p.add_argument("--width", default="adaptive", help="adaptive (default: w_o from the policy, w_c = mu * w_o) "
+                                                       "or fixed (open fully 0.08 m, close fully)")
+    p.add_argument("--seed", type=int, default=0, help="run seed (default 0)")
+    if trials_help:
+        p.add_argument("--trials", type=int, default=None, help=trials_help)
+    p.add_argument("--workers", type=int, default=1, help="worker processes (results are the same for any number)")
+    p.add_argument("--out", default=None, help="run folder (default runs/<protocol>-<policy>-...)")
+    p.add_argument("--no-pictures", action="store_true", help="keep no observations for grasp pictures")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def register(subparsers) -> None:
+    bench = subparsers.add_parser("bench", help="benchmark protocols (single objects, clutter, mu sweep) and reports",
+                                  description=__doc__.splitlines()[0])
+    sub = bench.add_subparsers(dest="protocol", metavar="PROTOCOL", required=True)
+    p = sub.add_parser("single", help="single objects at seeded poses (paper 8.1, table 5)")
+    _common(p, "number of trials (default: 10 poses per object, 500 for household50)")
+    p.add_argument("--mu", default="0.4", help="closing ratio w_c = mu * w_o, in (0, 1] (default 0.4)")
+    p = sub.add_parser("clutter", help="clutter removal from dumped piles (paper 8.2, table 6)")
+    _common(p, None)
+    p.add_argument("--mu", default="0.4", help="closing ratio w_c = mu * w_o, in (0, 1] (default 0.4)")
+    p.add_argument("--episodes", type=int, default=None, help="episodes (default 20)")
+    p.add_argument("--n-objects", type=int, default=None, help="objects per pile (default 15)")
+    p = sub.add_parser("mu-sweep", help="w_c = mu * w_o for several mu (paper 7.1)")
+    _common(p, "grasps per mu (default 100)")
+    p.add_argument("--mu", default="0.1,0.2,0.3,0.4,0.5", help="comma-separated mu values in (0, 1]")
+    p = sub.add_parser("report", help="regenerate report.md, plots and pictures of a run folder")
+    p.add_argument("run_dir", help="a run folder written by simgrasp bench")
+    bench.set_defaults(func=run)
+
+
+def _positive(name: str, value: int | None) -> None:
+    from simgrasp.errors import SimgraspError
+
+    if value is not None and value < 1:
+        raise SimgraspError(f"--{name} must be at least 1, got {value}")
+
+
+def _mus(text: str) -> list[float]:
+    from simgrasp.errors import SimgraspError
+    from simgrasp.policies.base import check_mu
+
+    parts = [t for t in str(text).split(",") if t.strip()]
+    if not parts:
+        raise SimgraspError("--mu needs at least one value")
+    mus = [check_mu(t.strip()) for t in parts]
+    if len(set(mus)) != len(mus):
+        raise SimgraspError(f"--mu has repeated values: {text}")
+    return mus
+
+
+def build(args: argparse.Namespace) -> tuple[dict, dict, Path, list[str]]:
+    """Validate the arguments; return (run config, worker context, run folder, canonical command).
+
+    Everything here raises a one-line SimgraspError on bad input, before any
+    process is started or any file written.
+    """
+    import simgrasp
+    from simgrasp.bench import clutter, mu_sweep, single
+    from simgrasp.bench.common import PICTURE_RATE_FAILURE, PICTURE_RATE_SUCCESS, load_objects, safe_name
+    from simgrasp.errors import SimgraspError
+    from simgrasp.policies.base import check_width_mode
+    from simgrasp.policies.registry import resolve_policy
+
+    proto = args.protocol
+    policy = resolve_policy(args.policy, args.checkpoint)
+    mus = _mus(args.mu)
+    if proto != "mu-sweep" and len(mus) != 1:
+        raise SimgraspError(f"--mu takes one value for {proto}, got {args.mu}")
+    width = check_width_mode(args.width)
+    _positive("workers", args.workers)
+    _positive("trials", getattr(args, "trials", None))
+    _positive("episodes", getattr(args, "episodes", None))
+    _positive("n-objects", getattr(args, "n_objects", None))
+    if args.objects_dir:
+        d = Path(args.objects_dir)
+        if not d.is_dir():
+            raise SimgraspError(f"--objects: no such folder: {d}")
+        objects = str(d.resolve())
+        set_slug = safe_name(d.resolve().name)
+    else:
+        objects = args.object_set or DEFAULT_SET
+        set_slug = safe_name(objects)
+    names = sorted(o.name for o in load_objects(objects))
+
+    run: dict = {"protocol": proto, "policy": policy.to_dict(), "objects": objects, "object_names": names,
+                 "width": width, "seed": int(args.seed),
+                 "picture_rate_success": PICTURE_RATE_SUCCESS, "picture_rate_failure": PICTURE_RATE_FAILURE}
+    cmd = ["simgrasp", "bench", proto, "--policy", policy.name]
+    if args.checkpoint:
+        cmd += ["--checkpoint", str(Path(args.checkpoint).resolve())]
+    cmd += ["--objects", objects] if args.objects_dir else ["--set", objects]
+    cmd += ["--width", width, "--seed", str(args.seed)]
+    if proto == "single":
+        run.update(mu=mus[0], trials=args.trials or single.DEFAULT_POSES * len(names))
+        cmd += ["--mu", f"{mus[0]:g}", "--trials", str(run["trials"])]
+        tag = f"mu{mus[0]:g}-seed{args.seed}-n{run['trials']}"
+    elif proto == "mu-sweep":
+        run.update(mus=mus, trials=args.trials or mu_sweep.DEFAULT_TRIALS)
+        cmd += ["--mu", ",".join(f"{m:g}" for m in mus), "--trials", str(run["trials"])]
+        tag = f"seed{args.seed}-n{run['trials']}"
+    else:
+        n_obj = args.n_objects or min(clutter.DEFAULT_OBJECTS, len(names))
+        if n_obj > len(names):
+            raise SimgraspError(f"--n-objects {n_obj} is more than the {len(names)} objects in {objects}")
+        run.update(mu=mus[0], episodes=args.episodes or clutter.DEFAULT_EPISODES, n_objects=n_obj,
+                   max_consecutive_failures=clutter.MAX_CONSECUTIVE_FAILURES, attempts_factor=clutter.ATTEMPTS_FACTOR)
+        cmd += ["--mu", f"{mus[0]:g}", "--episodes", str(run["episodes"]), "--n-objects", str(n_obj)]
+        tag = f"mu{mus[0]:g}-seed{args.seed}-n{run['episodes']}x{n_obj}"
+    out = Path(args.out) if args.out else simgrasp.ROOT / "runs" / f"{proto}-{policy.slug}-{set_slug}-{width}-{tag}"
+    out = out.resolve()
+    cmd += ["--workers", str(args.workers), "--out", str(out)]
+    ctx = {"policy": policy.to_dict(), "objects": objects, "mu": mus[0], "width": width,
+           "pictures_dir": None if args.no_pictures else str(out / "pictures"),
+           "picture_rate_success": PICTURE_RATE_SUCCESS, "picture_rate_failure": PICTURE_RATE_FAILURE}
+    return run, ctx, out, cmd
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.protocol == "report":
+        from simgrasp.bench.report import write_report
+
+        print(write_report(Path(args.run_dir)))
+        return 0
+    from simgrasp.bench import clutter, mu_sweep, single
+
+    run_cfg, ctx, out, cmd = build(args)
+    module = {"single": single, "clutter": clutter, "mu-sweep": mu_sweep}[args.protocol]
+    summary = module.run(run_cfg, ctx, out, args.workers, cmd, progress=not args.no_progress)
+    print(headline(summary))
+    print(f"report: {out / 'report.md'}")
+    return 0
+
+
+def headline(s: dict) -> str:
+    """One line of the main number(s) of a summary."""
+    if s["protocol"] == "single":
+        t = s["total"]
+        return f"single: {t['success']}/{t['trials']} grasps succeeded ({100.0 * (t['success_rate'] or 0):.1f}%)"
+    if s["protocol"] == "clutter":
+        t = s["total"]
+        return (f"clutter: grasp success {t['successes']}/{t['attempts']} "
+                f"({100.0 * (t['grasp_success_rate'] or 0):.1f}%), declutter {t['removed']}/{t['n_objects']} "
+                f"({100.0 * (t['declutter_rate'] or 0):.1f}%)")
+    return "mu-sweep: " + ", ".join(f"mu {m}: {c['success']}/{c['trials']}" for m, c in
+                                    sorted(s["per_mu"].items(), key=lambda kv: float(kv[0])))

@@ -1,0 +1,71 @@
+"""The one interface every protocol calls: ``Policy.plan(obs, cell) -> list[WorldGrasp]``.
+
+A policy looks at an observation (and, for the oracle only, at the cell's
+ground truth) and returns world grasps, best first.  The gripper widths are
+set here, the same way for every policy, so that the width ablation compares
+like with like:
+
+* ``adaptive`` (the paper's method): the opening w_o the policy proposes and
+  the closing width w_c = mu * w_o (paper 7.1);
+* ``fixed`` (the conventional method the paper compares against): open fully
+  and close fully, whatever the policy proposed.
+"""
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+
+from simgrasp.errors import SimgraspError
+from simgrasp.grasp.grasp import WorldGrasp
+
+from simgrasp.gripper import MAX_WIDTH as MAX_OPENING  # the hand's number, one source of truth
+
+WIDTH_MODES = ("adaptive", "fixed")
+
+
+def check_mu(mu: float) -> float:
+    """mu must be in (0, 1]: w_c = mu * w_o can only close the jaws, never open them."""
+    try:
+        mu = float(mu)
+    except (TypeError, ValueError):
+        raise SimgraspError(f"--mu must be a number in (0, 1], got {mu!r}") from None
+    if not (0.0 < mu <= 1.0) or not np.isfinite(mu):
+        raise SimgraspError(f"--mu must be in (0, 1], got {mu}")
+    return mu
+
+
+def check_width_mode(mode: str) -> str:
+    if mode not in WIDTH_MODES:
+        raise SimgraspError(f"--width must be one of {', '.join(WIDTH_MODES)}, got {mode!r}")
+    return mode
+
+
+def apply_width(g: WorldGrasp, mode: str, mu: float) -> WorldGrasp:
+    """The grasp with the widths the protocol executes (see the module docstring)."""
+    if mode == "fixed":
+        return replace(g, width_open=MAX_OPENING, width_close=0.0)
+    w_o = float(np.clip(g.width_open, 0.0, MAX_OPENING)) if np.isfinite(g.width_open) else float(g.width_open)
+    return replace(g, width_open=w_o, width_close=mu * w_o)
+
+
+class Policy(ABC):
+    """Turns an observation into world grasps, best first (an empty list = no grasp found)."""
+
+    #: Short name used in run folders and reports.
+    name: str = "policy"
+
+    def __init__(self, mu: float = 0.4, width: str = "adaptive") -> None:
+        self.mu = check_mu(mu)
+        self.width = check_width_mode(width)
+
+    @abstractmethod
+    def propose(self, obs: Any, cell: Any) -> list[WorldGrasp]:
+        """World grasps with the policy's own widths, best first."""
+
+    def plan(self, obs: Any, cell: Any) -> list[WorldGrasp]:
+        """:meth:`propose`, sorted by quality, with the protocol's width rule applied."""
+        grasps = sorted(self.propose(obs, cell), key=lambda g: -float(g.quality))
+        return [apply_width(g, self.width, self.mu) for g in grasps]

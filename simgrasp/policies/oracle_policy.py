@@ -1,0 +1,22 @@
+"""The oracle as a :class:`Policy`: grasps from the objects' known poses and geometry.
+
+It ignores the camera and reads the ground truth from the cell
+(:func:`simgrasp.policies.oracle.oracle_grasps`): every graspable object in the
+workspace, top of the pile first.  An upper bound for the image policies,
+and the policy that validates the protocols before trained models exist.
+"""
+from __future__ import annotations
+
+from typing import Any
+
+from simgrasp.grasp.grasp import WorldGrasp
+from simgrasp.policies.base import Policy
+
+
+class OraclePolicy(Policy):
+    name = "oracle"
+
+    def propose(self, obs: Any, cell: Any) -> list[WorldGrasp]:
+        from simgrasp.policies.oracle import OracleConfig, oracle_grasps
+
+        return [g for _, g in oracle_grasps(cell, None, OracleConfig(mu=self.mu))]

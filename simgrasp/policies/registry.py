@@ -1,0 +1,154 @@
+"""``--policy edinet|ggcnn|grconvnet|oracle|module:function``: names to policies.
+
+* Network policies load a trained checkpoint (``--checkpoint`` overrides the
+  default ``models/<file>`` below) through :class:`simgrasp.nets.detector.Detector`.
+* ``oracle`` plans from the objects' known poses and geometry (no camera).
+* ``module:function`` or ``path/to/file.py:function`` is a user's detector,
+  ``function(rgb, depth, K) -> list[Grasp]`` in image coordinates; see
+  ``examples/my_policy.py``.
+
+:func:`resolve_policy` checks a name in the parent process (one-line
+``SimgraspError`` for an unknown name, a missing checkpoint, an unimportable
+module) and gives a JSON-serialisable :class:`PolicySpec`; worker processes
+turn the spec into a :class:`Policy` with :func:`build_policy`.
+"""
+from __future__ import annotations
+
+import hashlib
+import importlib
+import importlib.util
+import os
+import sys
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Callable
+
+from simgrasp.errors import SimgraspError
+from simgrasp.policies.base import Policy
+
+#: Network policy name -> default checkpoint file in models/ (issue 6 ships them).
+NETWORKS = {
+    "edinet": "edinet_rgbd.pt",
+    "edinet-rgb": "edinet_rgb.pt",
+    "edinet-d": "edinet_d.pt",
+    "ggcnn": "ggcnn.pt",
+    "grconvnet": "grconvnet.pt",
+}
+#: How each network's checkpoint is made (printed when it is missing).
+_TRAIN_HINT = {
+    "edinet": "--model edinet --input rgbd",
+    "edinet-rgb": "--model edinet --input rgb",
+    "edinet-d": "--model edinet --input d",
+    "ggcnn": "--model ggcnn --input d",
+    "grconvnet": "--model grconvnet --input rgbd",
+}
+BUILTIN = tuple(NETWORKS) + ("oracle",)
+
+
+@dataclass(frozen=True)
+class PolicySpec:
+    """A resolved ``--policy``: ``kind`` is network, oracle or user."""
+
+    name: str
+    kind: str
+    checkpoint: str | None = None
+    checkpoint_sha256: str | None = None
+
+    @property
+    def slug(self) -> str:
+        """A file-name-safe short name, for run folders."""
+        if self.kind != "user":
+            return self.name
+        mod, fn = self.name.rsplit(":", 1)
+        return f"{Path(mod).stem if mod.endswith('.py') else mod.split('.')[-1]}.{fn}"
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "PolicySpec":
+        return cls(**d)
+
+
+def _sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with path.open("rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def resolve_policy(name: str, checkpoint: str | os.PathLike | None = None) -> PolicySpec:
+    """Check ``--policy`` / ``--checkpoint`` and return the spec workers build from."""
+    import simgrasp
+
+    if name in NETWORKS:
+        path = Path(checkpoint) if checkpoint else simgrasp.MODELS / NETWORKS[name]
+        if not path.is_file():
+            if checkpoint:
+                raise SimgraspError(f"checkpoint not found: {path}")
+            raise SimgraspError(
+                f"missing checkpoint {path} (default for --policy {name}): make it with "
+                f"`simgrasp dataset generate --out data/sim` then `simgrasp train --data data/sim "
+                f"{_TRAIN_HINT[name]} --out {path}` (issue 6), or pass --checkpoint FILE"
+            )
+        path = path.resolve()
+        return PolicySpec(name, "network", str(path), _sha256(path))
+    if checkpoint is not None:
+        raise SimgraspError(f"--checkpoint applies only to network policies ({', '.join(NETWORKS)}), not {name!r}")
+    if name == "oracle":
+        return PolicySpec("oracle", "oracle")
+    if ":" in name:
+        mod, fn = name.rsplit(":", 1)
+        if mod.endswith(".py") or os.sep in mod or "/" in mod:
+            mod = str(Path(mod).resolve())
+        spec = PolicySpec(f"{mod}:{fn}", "user")
+        load_user_function(spec.name)  # fail here, in one line, not in a worker
+        return spec
+    raise SimgraspError(f"unknown policy {name!r}: choose one of {', '.join(BUILTIN)} or module:function")
+
+
+def load_user_function(target: str) -> Callable:
+    """Import ``module:function`` or ``/path/file.py:function``."""
+    mod_name, fn_name = target.rsplit(":", 1)
+    try:
+        if mod_name.endswith(".py"):
+            path = Path(mod_name)
+            if not path.is_file():
+                raise SimgraspError(f"policy file not found: {path}")
+            key = f"simgrasp_user_policy_{hashlib.sha1(str(path).encode()).hexdigest()[:10]}"
+            module = sys.modules.get(key)
+            if module is None:
+                ispec = importlib.util.spec_from_file_location(key, path)
+                module = importlib.util.module_from_spec(ispec)
+                sys.modules[key] = module
+                ispec.loader.exec_module(module)
+        else:
+            if "" not in sys.path and os.getcwd() not in sys.path:
+                # `python -m` puts the working folder on the path, the console script does not;
+                # spawned workers inherit sys.path, so they find the same module.
+                sys.path.insert(0, os.getcwd())
+            module = importlib.import_module(mod_name)
+    except SimgraspError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - any import failure of user code is a bad argument
+        raise SimgraspError(f"cannot import policy module {mod_name!r}: {type(exc).__name__}: {exc}") from None
+    fn = getattr(module, fn_name, None)
+    if not callable(fn):
+        raise SimgraspError(f"policy {target!r}: {mod_name!r} has no function {fn_name!r}")
+    return fn
+
+
+def build_policy(spec: PolicySpec, mu: float = 0.4, width: str = "adaptive") -> Policy:
+    """The policy a worker runs (imports torch or the oracle only here)."""
+    from simgrasp.policies.image import DetectorPolicy, network_detector
+
+    if spec.kind == "network":
+        return DetectorPolicy(network_detector(spec.checkpoint), spec.name, mu=mu, width=width)
+    if spec.kind == "user":
+        return DetectorPolicy(load_user_function(spec.name), spec.slug, mu=mu, width=width)
+    if spec.kind == "oracle":
+        from simgrasp.policies.oracle_policy import OraclePolicy
+
+        return OraclePolicy(mu=mu, width=width)
+    raise SimgraspError(f"unknown policy kind {spec.kind!r}")
