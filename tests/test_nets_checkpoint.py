@@ -10,7 +10,7 @@ torch.set_num_threads(2)
 
 
 def _ckpt(cfg: ModelConfig, net) -> Checkpoint:
-    return Checkpoint(model=cfg, input_size=64, preprocess={"input_mode": cfg.input_mode, "size": 64, "width_scale": 40.0},
+    return Checkpoint(model=cfg, input_size=64, preprocess={"mode": cfg.input_mode, "output_size": 64, "width_scale": 40.0},
                       state_dict=net.state_dict(), provenance={"seed": 3})
 
 

@@ -73,20 +73,22 @@ class ResidualBlock(nn.Module):
 
 
 class GraspHeads(nn.Module):
-    """Four single-channel conv heads: q, cos 2phi, sin 2phi, width."""
+    """The four single-channel conv heads q, cos 2phi, sin 2phi, width.
+
+    Kept as one 4-channel conv (channel order :data:`MAP_NAMES`): the same
+    function as four separate 1-channel heads, in one pass over the features.
+    """
 
     def __init__(self, cin: int, k: int = 1, mode: str = "bounded"):
         super().__init__()
         if mode not in HEAD_MODES:
             raise ValueError(f"heads must be one of {HEAD_MODES}, got {mode!r}")
         self.mode = mode
-        self.q = nn.Conv2d(cin, 1, k)
-        self.cos = nn.Conv2d(cin, 1, k)
-        self.sin = nn.Conv2d(cin, 1, k)
-        self.width = nn.Conv2d(cin, 1, k)
+        self.conv = nn.Conv2d(cin, len(MAP_NAMES), k)
 
     def forward(self, x: torch.Tensor) -> dict[str, torch.Tensor]:
-        q, c, s, w = self.q(x), self.cos(x), self.sin(x), self.width(x)
+        y = self.conv(x)
+        q, c, s, w = y[:, 0:1], y[:, 1:2], y[:, 2:3], y[:, 3:4]
         if self.mode == "bounded":
             q, c, s, w = torch.sigmoid(q), torch.tanh(c), torch.tanh(s), torch.sigmoid(w)
         return {"q": q, "cos": c, "sin": s, "width": w}
@@ -105,6 +107,33 @@ def fit_to(x: torch.Tensor, size: tuple[int, int]) -> torch.Tensor:
     if ph > 0 or pw > 0:
         x = F.pad(x, (0, max(pw, 0), 0, max(ph, 0)), mode="replicate")
     return x
+
+
+@torch.no_grad()
+def fold_batchnorm(model: nn.Module) -> nn.Module:
+    """Fold every eval-mode BatchNorm2d into the conv right before it (in place; inference only).
+
+    A BN is folded when it is registered directly after a Conv2d /
+    ConvTranspose2d of matching width in the same parent -- the order in
+    which all blocks here apply them (tests check the outputs are unchanged).
+    """
+    if model.training:
+        raise ValueError("fold_batchnorm needs a model in eval mode")
+    for parent in list(model.modules()):
+        prev = None
+        for name, child in list(parent.named_children()):
+            if (isinstance(child, nn.BatchNorm2d) and isinstance(prev, (nn.Conv2d, nn.ConvTranspose2d))
+                    and prev.out_channels == child.num_features and prev.groups == 1 and child.track_running_stats):
+                scale = child.weight / torch.sqrt(child.running_var + child.eps)
+                shape = (-1, 1, 1, 1) if isinstance(prev, nn.Conv2d) else (1, -1, 1, 1)
+                prev.weight.mul_(scale.reshape(shape))
+                bias = prev.bias if prev.bias is not None else torch.zeros_like(child.running_mean)
+                new_bias = (bias - child.running_mean) * scale + child.bias
+                prev.bias = nn.Parameter(new_bias, requires_grad=False)
+                setattr(parent, name, nn.Identity())
+                child = nn.Identity()
+            prev = child
+    return model
 
 
 def count_parameters(model: nn.Module) -> int:

@@ -10,6 +10,9 @@ dict of plain Python values and tensors, read back with
 - ``preprocess``: the ``PreprocessConfig`` dict (input mode, size, crop,
   depth normalisation, ``width_scale``) -- inference must use exactly this;
 - ``target``: the target-map config used in training (grasp-region share etc.);
+- ``decode``: keyword arguments of :func:`simgrasp.grasp.decode.decode`
+  (smoothing sigma, peak distance and threshold, mu) used in evaluation, so
+  that evaluation and the benchmark decode alike;
 - ``provenance``: dataset, seed, split, training command, epochs, wall time,
   metrics -- free-form but JSON-friendly;
 - ``state_dict``: the weights;
@@ -40,6 +43,7 @@ class Checkpoint:
     preprocess: dict
     state_dict: dict
     target: dict = field(default_factory=dict)
+    decode: dict = field(default_factory=dict)
     provenance: dict = field(default_factory=dict)
     training: dict | None = None
     path: Path | None = None
@@ -52,6 +56,7 @@ class Checkpoint:
             "input_size": int(self.input_size),
             "preprocess": dict(self.preprocess),
             "target": dict(self.target),
+            "decode": dict(self.decode),
             "provenance": dict(self.provenance),
             "state_dict": self.state_dict,
         }
@@ -106,18 +111,26 @@ def load_checkpoint(path: str | Path) -> Checkpoint:
     if d.get("version", 0) > VERSION:
         raise SimgraspError(f"{path}: checkpoint version {d['version']} is newer than this simgrasp ({VERSION})")
     try:
-        return Checkpoint(
+        ck = Checkpoint(
             model=ModelConfig.from_dict(d["model"]),
             input_size=int(d["input_size"]),
             preprocess=d["preprocess"],
             state_dict=d["state_dict"],
             target=d.get("target", {}),
+            decode=d.get("decode", {}),
             provenance=d.get("provenance", {}),
             training=d.get("training"),
             path=path,
         )
     except KeyError as exc:
         raise SimgraspError(f"{path}: checkpoint lacks {exc}") from None
+    pre_mode, pre_size = ck.preprocess.get("mode"), ck.preprocess.get("output_size")
+    if pre_mode not in (None, ck.model.input_mode) or pre_size not in (None, ck.input_size):
+        raise SimgraspError(
+            f"{path}: inconsistent checkpoint: model input {ck.model.input_mode!r} at {ck.input_size} px, "
+            f"preprocessing {pre_mode!r} at {pre_size} px"
+        )
+    return ck
 
 
 def load_weights(net: nn.Module, state_dict: dict, source: object = "checkpoint") -> None:

@@ -9,11 +9,10 @@ from dataclasses import asdict, dataclass, field, fields
 
 from torch import nn
 
+from simgrasp.data.preprocess import MODES as INPUT_CHANNELS  # channels of each input mode
 from simgrasp.errors import SimgraspError
 
 MODELS = ("edinet", "ggcnn", "grconvnet")
-#: Channels of each input mode; the order (R, G, B, D) is the preprocessing's.
-INPUT_CHANNELS = {"rgb": 3, "d": 1, "rgbd": 4}
 #: Base channel count of each architecture when the config leaves it open.
 DEFAULT_BASE = {"edinet": 16, "ggcnn": None, "grconvnet": 32}
 

@@ -1,0 +1,159 @@
+"""The grasp detector: camera frame in, grasps in camera pixels out.
+
+``Detector(rgb, depth, K=None, n=1) -> list[Grasp]`` is THE call that users'
+code, ``simgrasp eval`` and the benchmark make:
+
+1. :func:`simgrasp.data.preprocess.preprocess` with the checkpoint's
+   ``PreprocessConfig`` (the one the network was trained with);
+2. the forward pass (inference mode, channels-last memory layout: measured
+   about 2x faster on this CPU than the default layout, see
+   ``simgrasp latency``);
+3. :func:`simgrasp.grasp.decode.decode` with the checkpoint's decoding
+   settings and ``width_scale``;
+4. the grasps mapped back from network pixels to source-image pixels
+   (``Preprocessed.grasp_to_source``: centre, angle and widths).
+
+``K`` (3x3 intrinsics) is accepted so that every detector has the same
+signature; the pixel-wise networks do not need it (metres come later, from
+:func:`simgrasp.grasp.world.to_world` with the camera model).
+
+Any other detector can be plugged in: :func:`load_detector` accepts a
+checkpoint path or ``module:function`` naming a callable with the same
+signature.
+"""
+from __future__ import annotations
+
+import importlib
+import time
+from pathlib import Path
+from typing import Callable, Protocol
+
+import numpy as np
+import torch
+from torch import nn
+
+from simgrasp.data.preprocess import Preprocessed, PreprocessConfig, preprocess
+from simgrasp.errors import SimgraspError
+from simgrasp.grasp.decode import decode
+from simgrasp.grasp.grasp import Grasp
+from simgrasp.nets.blocks import count_parameters, fold_batchnorm
+from simgrasp.nets.checkpoint import Checkpoint, load_checkpoint
+from simgrasp.nets.registry import ModelConfig, build_model
+
+
+class GraspDetectorFn(Protocol):
+    def __call__(self, rgb: np.ndarray | None, depth: np.ndarray | None, K: np.ndarray | None = None,
+                 n: int = 1) -> list[Grasp]: ...
+
+
+class Detector:
+    """A grasp network with its preprocessing and decoding.
+
+    ``net``: a model from :func:`simgrasp.nets.registry.build_model`;
+    ``preprocess_cfg``: the config it was trained with; ``decode_kw``: extra
+    arguments of :func:`simgrasp.grasp.decode.decode` (``sigma``,
+    ``min_distance``, ``threshold``, ``mu``, ``jaw_ratio``).
+    ``channels_last``: NHWC memory layout (faster on CPU); ``fold_bn``: fold
+    batch norms into the preceding convs (same outputs, fewer passes over
+    memory); ``compile``:
+    ``torch.compile`` the network (about 30 s to compile here, a gain within
+    noise -- off by default).  ``threads``: torch intra-op threads (None:
+    leave torch's setting).
+    """
+
+    def __init__(self, net: nn.Module, preprocess_cfg: PreprocessConfig, decode_kw: dict | None = None,
+                 channels_last: bool = True, fold_bn: bool = True, compile: bool = False,
+                 threads: int | None = None, model_config: ModelConfig | None = None):
+        if threads:
+            torch.set_num_threads(int(threads))
+        self.cfg = preprocess_cfg
+        self.decode_kw = dict(decode_kw or {})
+        self.model_config = model_config
+        self.channels_last = bool(channels_last)
+        net = net.eval()
+        self.n_params = count_parameters(net)  # before folding, as trained
+        for p in net.parameters():
+            p.requires_grad_(False)
+        if fold_bn:
+            net = fold_batchnorm(net)
+        if self.channels_last:
+            net = net.to(memory_format=torch.channels_last)
+        self.net = net
+        self._forward = torch.compile(net) if compile else net
+
+    @classmethod
+    def from_checkpoint(cls, path: str | Path, **kw) -> "Detector":
+        """A detector from a checkpoint file (SimgraspError when missing or not a simgrasp checkpoint)."""
+        ck = path if isinstance(path, Checkpoint) else load_checkpoint(path)
+        return cls(ck.build(), PreprocessConfig.from_dict(ck.preprocess), ck.decode, model_config=ck.model, **kw)
+
+    @classmethod
+    def untrained(cls, model: ModelConfig | dict, size: int = 224, seed: int = 0, **kw) -> "Detector":
+        """A randomly initialised network (for timing and as the untrained reference)."""
+        cfg = model if isinstance(model, ModelConfig) else ModelConfig.from_dict(dict(model))
+        torch.manual_seed(seed)
+        return cls(build_model(cfg), PreprocessConfig(mode=cfg.input_mode, output_size=size), model_config=cfg, **kw)
+
+    # the three stages, public so that latency can time them one by one
+    def prepare(self, rgb: np.ndarray | None, depth: np.ndarray | None) -> Preprocessed:
+        return preprocess(rgb, depth, self.cfg)
+
+    def maps(self, x: np.ndarray | torch.Tensor) -> dict[str, np.ndarray]:
+        """Network maps (B, 1, S, S) as numpy for an input (C, S, S) or a batch (B, C, S, S)."""
+        t = torch.as_tensor(x, dtype=torch.float32)
+        if t.ndim == 3:
+            t = t[None]
+        if self.channels_last:
+            t = t.contiguous(memory_format=torch.channels_last)
+        with torch.inference_mode():
+            out = self._forward(t)
+        return {k: v.contiguous().numpy() for k, v in out.items()}
+
+    def grasps(self, maps: dict[str, np.ndarray], prep: Preprocessed | None, n: int = 1, b: int = 0) -> list[Grasp]:
+        """Decode item ``b`` of a batch of maps; in source pixels when ``prep`` is given, else network pixels."""
+        gs = decode(maps["q"][b], maps["cos"][b], maps["sin"][b], maps["width"][b], self.cfg.width_scale,
+                    n_grasps=n, **self.decode_kw)
+        return gs if prep is None else [prep.grasp_to_source(g) for g in gs]
+
+    def __call__(self, rgb: np.ndarray | None, depth: np.ndarray | None, K: np.ndarray | None = None,
+                 n: int = 1) -> list[Grasp]:
+        """Up to ``n`` grasps (best first) in the pixels of the given images."""
+        prep = self.prepare(rgb, depth)
+        return self.grasps(self.maps(prep.x), prep, n)
+
+    def timed(self, rgb, depth, n: int = 1) -> tuple[list[Grasp], dict[str, float]]:
+        """The same call, with the seconds spent in each stage."""
+        t0 = time.perf_counter()
+        prep = self.prepare(rgb, depth)
+        t1 = time.perf_counter()
+        m = self.maps(prep.x)
+        t2 = time.perf_counter()
+        gs = self.grasps(m, prep, n)
+        t3 = time.perf_counter()
+        return gs, {"preprocess": t1 - t0, "forward": t2 - t1, "decode": t3 - t2, "total": t3 - t0}
+
+
+def load_detector(spec: str, **kw) -> GraspDetectorFn:
+    """A detector from a checkpoint path or ``module:function`` (a callable ``(rgb, depth, K=None, n=1)``).
+
+    A ``module:function`` whose target is a class or factory taking no
+    arguments is called once to make the detector.
+    """
+    path = Path(spec)
+    if path.suffix in (".pt", ".pth") or path.exists() or ":" not in spec:
+        return Detector.from_checkpoint(path, **kw)
+    mod_name, _, attr = spec.partition(":")
+    try:
+        mod = importlib.import_module(mod_name)
+    except ImportError as exc:
+        raise SimgraspError(f"detector {spec!r}: cannot import module {mod_name!r} ({exc})") from None
+    fn: Callable | None = mod
+    for part in attr.split("."):
+        fn = getattr(fn, part, None)
+        if fn is None:
+            raise SimgraspError(f"detector {spec!r}: module {mod_name!r} has no attribute {attr!r}")
+    if isinstance(fn, type):
+        fn = fn()
+    if not callable(fn):
+        raise SimgraspError(f"detector {spec!r} is not callable")
+    return fn
