@@ -48,9 +48,11 @@ def test_ablation_variants_add_modules():
     assert n == sorted(n) and len(set(n)) == len(n)
 
 
-def test_linear_heads_are_unbounded_and_published_sizes():
-    out = _run(ModelConfig(name="grconvnet", input_mode="rgbd", heads="linear"), 64)
-    assert out["q"].min() < 0 or out["q"].max() > 1 or out["cos"].abs().max() > 1
+def test_linear_heads_are_the_bounded_ones_before_squashing_and_published_sizes():
+    lin = _run(ModelConfig(name="grconvnet", input_mode="rgbd", heads="linear"), 64)
+    bnd = _run(ModelConfig(name="grconvnet", input_mode="rgbd"), 64)  # same seed, same weights
+    assert torch.allclose(bnd["q"], torch.sigmoid(lin["q"]), atol=1e-6)
+    assert torch.allclose(bnd["sin"], torch.tanh(lin["sin"]), atol=1e-6)
     # published parameter counts (FACTS.md): GR-ConvNet ~1.9 M (RGB-D, c=32), GG-CNN ~62 k (depth)
     assert 1.85e6 < count_parameters(build_model(ModelConfig(name="grconvnet"))) < 1.95e6
     assert 60e3 < count_parameters(build_model(ModelConfig(name="ggcnn", input_mode="d"))) < 64e3
