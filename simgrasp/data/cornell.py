@@ -26,6 +26,7 @@ any folder tree under ``root`` (the public set uses ``01/`` ... ``10/``).
 from __future__ import annotations
 
 import re
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -63,22 +64,24 @@ def parse_pcd_depth(path: Path, shape: tuple[int, int] = (480, 640)) -> np.ndarr
     if not path.is_file():
         raise SimgraspError(f"missing point-cloud file {path}")
     H, W = shape
-    rows = []
     try:
         with open(path) as f:
-            for line in f:
-                parts = line.split()
-                if len(parts) != 5:
-                    continue  # header lines (FIELDS, SIZE, ...) have other lengths
-                try:
-                    rows.append([float(v) for v in parts])
-                except ValueError:
-                    continue  # a five-word line that is not a point
+            for line in f:  # the PCD header ends with its DATA line
+                if line.startswith("DATA"):
+                    break
+            else:
+                raise SimgraspError(f"no points in {path}: no 'DATA ascii' header line")
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", UserWarning)  # "input contained no data": reported below
+                a = np.loadtxt(f, ndmin=2, dtype=np.float64)
     except (OSError, UnicodeDecodeError) as e:
         raise SimgraspError(f"cannot read point-cloud file {path}: {e}") from None
-    if not rows:
+    except ValueError as e:
+        raise SimgraspError(f"{path}: point rows must be 'x y z rgb index' numbers ({e})") from None
+    if a.size == 0:
         raise SimgraspError(f"no points ('x y z rgb index' rows) in {path}")
-    a = np.asarray(rows)
+    if a.shape[1] != 5:
+        raise SimgraspError(f"{path}: point rows must have 5 columns 'x y z rgb index', found {a.shape[1]}")
     idx = a[:, 4].astype(np.int64)
     if idx.min() < 0 or idx.max() >= H * W:
         raise SimgraspError(f"{path}: point index out of range for a {W}x{H} image")

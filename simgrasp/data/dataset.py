@@ -59,14 +59,21 @@ class GraspDataset(Dataset):
         A = crop_affine(self.reader.image_size(j), self.cfg)
         return transform_points(A, self.reader.load_rects(j))
 
+    def _augmentation(self, j: int) -> np.ndarray | None:
+        if not self.augment:
+            return None
+        rng = np.random.default_rng([self.seed, self.epoch, j])
+        return random_affine(rng, self.cfg.output_size, self.augment_cfg)
+
+    def item_affine(self, i: int) -> np.ndarray:
+        """The 3x3 source-px -> network-px map item i gets this epoch (augmentation included)."""
+        j = self.sample_index(i)
+        return crop_affine(self.reader.image_size(j), self.cfg, self._augmentation(j))
+
     def __getitem__(self, i: int) -> dict:
         j = self.sample_index(i)
         s = self.reader.load(j)
-        aug = None
-        if self.augment:
-            rng = np.random.default_rng([self.seed, self.epoch, j])
-            aug = random_affine(rng, self.cfg.output_size, self.augment_cfg)
-        p = preprocess(s.rgb, s.depth, self.cfg, aug)
+        p = preprocess(s.rgb, s.depth, self.cfg, self._augmentation(j))
         S = self.cfg.output_size
         t = grasp_targets(p.rects_to_net(s.rects), (S, S), self.cfg.width_scale, self.cfg.region_frac)
         out = {"x": torch.from_numpy(p.x)}

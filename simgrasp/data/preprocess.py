@@ -213,7 +213,8 @@ def _net_depth(depth: np.ndarray, A: np.ndarray, cfg: PreprocessConfig) -> np.nd
 
 def _net_rgb(rgb: np.ndarray, A: np.ndarray, cfg: PreprocessConfig) -> np.ndarray:
     small, P = _prescale(rgb, abs(np.linalg.det(A[:2, :2])) ** 0.5)
-    x = _warp(small, A @ np.linalg.inv(P), cfg.output_size, cv2.BORDER_REFLECT101).astype(np.float32) / 255.0
+    # outside the source: black, never a mirrored copy of objects that has no labels
+    x = _warp(small, A @ np.linalg.inv(P), cfg.output_size, cv2.BORDER_CONSTANT).astype(np.float32) / 255.0
     if cfg.rgb_norm == "mean":
         x -= x.reshape(-1, 3).mean(axis=0)
     elif cfg.rgb_norm == "imagenet":
