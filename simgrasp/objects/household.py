@@ -209,7 +209,9 @@ def _pear(decompose):
 
 def _duck(decompose):
     yellow, orange = _c("ffd21f"), _c("ff7f11")
-    body = G.hull_part(G.ellipsoid_points((0.042, 0.034, 0.028), (0, 0, 0.028)))
+    body = G.ellipsoid_points((0.042, 0.034, 0.028), (0, 0, 0.028))
+    body[:, 2] = np.maximum(body[:, 2], 0.006)  # flat base: a bath duck floats upright and stands
+    body = G.hull_part(body)
     tail = G.hull_part(G.ellipsoid_points((0.014, 0.014, 0.018), (-0.036, 0, 0.036)))
     head = G.hull_part(G.ellipsoid_points((0.022, 0.022, 0.021), (0.02, 0, 0.07)))
     beak = G.hull_part(G.ellipsoid_points((0.014, 0.011, 0.005), (0.045, 0, 0.066)), rgba=orange)
