@@ -165,7 +165,8 @@ class Cell:
         self.home = np.asarray(HOME, float).copy()
         self._active = np.zeros(len(self._names), bool)
         self._renderer = None
-        self._seg_renderer = None
+        #: Called after every physics step of :meth:`execute` / :meth:`go_home` when set (e.g. a viewer's sync).
+        self.step_callback = None
         self.reset()
         mujoco.mj_forward(m, self.data)
         self.T_world_base = np.eye(4)
@@ -361,12 +362,15 @@ class Cell:
         ng = 0 if grip_cmd is None else len(grip_cmd)
         kind, gobj, gbody = self._geom_kind, self._geom_obj, self._geom_body
         nobj = len(self._names)
+        cb = self.step_callback
         for i in range(n):
             if i < na:
                 ctrl[arm_act] = arm[i]
             if i < ng:
                 ctrl[grip_act] = grip_cmd[i]
             mujoco.mj_step(m, d)
+            if cb is not None:
+                cb()
             if mon is None or d.ncon == 0:
                 if mon is not None:
                     mon.squeeze[:] = 0.0

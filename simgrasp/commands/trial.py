@@ -1,0 +1,99 @@
+"""``simgrasp trial``: one seeded grasp trial on one object, outcome from the physics.
+
+    simgrasp trial --policy oracle --object box --seed 0 --json
+    simgrasp trial --object cylinder --seed 3 --image out.png   # camera view with the grasp drawn
+    simgrasp trial --object sphere --view                        # watch it in mujoco.viewer (needs a display)
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("trial", help="one seeded grasp trial on one object",
+                              description=__doc__.splitlines()[0],
+                              formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__.split("\n", 1)[1])
+    p.add_argument("--policy", default="oracle", help="grasp policy (built in: oracle)")
+    p.add_argument("--object", default="box", help="object name: box, cylinder, sphere or a household50 object")
+    p.add_argument("--seed", type=int, default=0, help="seed of the object's pose (default 0)")
+    p.add_argument("--mu", type=float, default=0.4, help="closing ratio w_c = mu * w_o, in (0, 1] (default 0.4)")
+    p.add_argument("--json", action="store_true", help="print the outcome as one JSON line")
+    p.add_argument("--image", default=None, metavar="PNG", help="save the camera view with the grasp drawn")
+    p.add_argument("--view", action="store_true", help="run the trial in MuJoCo's interactive viewer")
+    p.set_defaults(func=run)
+
+
+def _has_display() -> bool:
+    return sys.platform in ("darwin", "win32") or bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
+def run(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from simgrasp.errors import SimgraspError
+    from simgrasp.trial import POLICIES
+
+    if args.policy not in POLICIES:
+        raise SimgraspError(f"unknown policy {args.policy!r}: choose one of {', '.join(POLICIES)}")
+    if not (0.0 < args.mu <= 1.0) or not np.isfinite(args.mu):
+        raise SimgraspError(f"--mu must be in (0, 1], got {args.mu}")
+    if args.view and not _has_display():
+        raise SimgraspError("--view needs a display (no DISPLAY or WAYLAND_DISPLAY set); use --image out.png instead")
+    from simgrasp.objects.library import find_object
+
+    obj = find_object(args.object)
+
+    from simgrasp.simulation import Cell
+    from simgrasp.trial import draw_grasp, run_trial
+
+    cell = Cell([obj])
+    viewer = None
+    if args.view:
+        import time
+
+        import mujoco.viewer
+
+        viewer = mujoco.viewer.launch_passive(cell.model, cell.data)
+        wall0 = [time.perf_counter(), 0.0]
+
+        def sync() -> None:  # play at real time
+            if not viewer.is_running():
+                return
+            ahead = cell.data.time - wall0[1] - (time.perf_counter() - wall0[0])
+            if ahead > 0.02:
+                time.sleep(ahead)
+            if cell.data.time - wall0[1] < 0:  # reset rewound the clock
+                wall0[:] = [time.perf_counter(), cell.data.time]
+            viewer.sync()
+
+        cell.step_callback = sync
+    result = run_trial(obj, args.seed, args.policy, args.mu, cell=cell)
+    out = result.outcome
+    if args.image:
+        import cv2
+
+        img = result.observation.rgb
+        if result.grasp is not None:
+            img = draw_grasp(img, result.observation.camera, result.grasp)
+        if not cv2.imwrite(str(args.image), img[..., ::-1]):
+            raise SimgraspError(f"cannot write image {args.image!r}")
+    if args.json:
+        print(json.dumps(out.to_dict()))
+    else:
+        g = result.grasp
+        print(f"{obj.name} seed {args.seed}: {out.status}"
+              + (f" (grasp at {np.round(g.position, 3).tolist()}, yaw {g.yaw:.2f}, w_o {g.width_open * 1e3:.1f} mm,"
+                 f" w_c {g.width_close * 1e3:.1f} mm; squeeze {out.peak_squeeze_force:.1f} N,"
+                 f" lifted {out.lift_height * 100:.1f} cm)" if g is not None else "")
+              + (f": {out.error}" if out.error else ""))
+    if viewer is not None:
+        print("close the viewer window to exit", file=sys.stderr)
+        while viewer.is_running():
+            viewer.sync()
+            time.sleep(0.05)
+        viewer.close()
+    cell.close()
+    return 0

@@ -1,0 +1,110 @@
+"""One seeded single-object trial: place, settle, observe, plan, execute.
+
+Shared by ``simgrasp trial``, ``experiments/oracle_primitives`` and
+``benchmarks/bench_cell.py`` so that all three run exactly the same thing.
+The seed fixes the object's pose; the physics is deterministic, so the same
+seed gives the same outcome field for field (wall time aside).
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from simgrasp.errors import SimgraspError
+from simgrasp.grasp.grasp import WorldGrasp
+from simgrasp.objects.spec import ObjectSpec
+from simgrasp.observation import Observation
+from simgrasp.outcome import Outcome
+
+POLICIES = ("oracle",)
+
+
+@dataclass
+class TrialResult:
+    outcome: Outcome
+    grasp: WorldGrasp | None
+    observation: Observation
+    pose: tuple[np.ndarray, np.ndarray]
+
+
+def random_upright_pose(cell, name: str, rng: np.random.Generator, margin: float | None = None):
+    """Position uniform in the workspace (kept ``margin`` from its edges) and yaw uniform, resting on the table.
+
+    The default margin is the object's largest horizontal radius, so the whole
+    object lies inside the marked square.
+    """
+    v = cell.object_vertices_world(name) - cell.object_pose(name)[0]
+    if margin is None:
+        margin = float(np.max(np.linalg.norm(v[:, :2], axis=1)))
+    (x0, x1), (y0, y1) = cell.workspace.bounds
+    x = rng.uniform(x0 + margin, x1 - margin)
+    y = rng.uniform(y0 + margin, y1 - margin)
+    yaw = rng.uniform(-np.pi, np.pi)
+    quat = np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
+    return np.array([x, y, cell.resting_height(name, quat) + 0.001]), quat
+
+
+def plan(cell, policy: str, target: str, mu: float) -> WorldGrasp | None:
+    """The policy's best grasp on ``target`` (only the oracle is built in here)."""
+    if policy != "oracle":
+        raise SimgraspError(f"unknown policy {policy!r}: choose one of {', '.join(POLICIES)}")
+    from simgrasp.policies.oracle import OracleConfig, oracle_grasps
+
+    found = oracle_grasps(cell, target, OracleConfig(mu=mu))
+    return found[0][1] if found else None
+
+
+def run_trial(obj: ObjectSpec, seed: int, policy: str = "oracle", mu: float = 0.4, cell=None) -> TrialResult:
+    """Reset, place ``obj`` at the seeded pose, settle, render, plan and execute one grasp."""
+    from simgrasp.simulation import Cell, SimulationError
+
+    if policy not in POLICIES:
+        raise SimgraspError(f"unknown policy {policy!r}: choose one of {', '.join(POLICIES)}")
+    t0 = time.perf_counter()
+    cell = cell or Cell([obj])
+    name = obj.name
+    cell.reset()
+    rng = np.random.default_rng(seed)
+    pos, quat = random_upright_pose(cell, name, rng)
+    cell.set_object_pose(name, pos, quat)
+    try:
+        settled = cell.settle(2.0)
+    except SimulationError as exc:
+        out = Outcome(target=name, sim_error=True, error=str(exc))
+        return TrialResult(out, None, cell.observe(), (pos, quat))
+    obs = cell.observe()
+    grasp = plan(cell, policy, name, mu)
+    if grasp is None:
+        out = Outcome(target=name, error=f"{policy} policy found no grasp on {name!r}")
+    else:
+        out = cell.execute(grasp, name)
+        out.extra["grasp"] = grasp.to_dict()
+    out.extra.update({"object": name, "seed": int(seed), "policy": policy, "mu": float(mu), "settled": bool(settled),
+                      "pose": {"pos": [float(v) for v in pos], "quat": [float(v) for v in quat]},
+                      "trial_wall_time": time.perf_counter() - t0})
+    return TrialResult(out, grasp, obs, (pos, quat))
+
+
+def draw_grasp(rgb: np.ndarray, camera, grasp: WorldGrasp) -> np.ndarray:
+    """The image with the grasp drawn as in the paper's fig. 7: opening w_o blue, closing w_c red."""
+    import cv2
+
+    img = np.ascontiguousarray(rgb[..., ::-1]).copy()  # BGR for cv2
+    p = np.asarray(grasp.position, float)
+    d = np.array([np.cos(grasp.yaw), np.sin(grasp.yaw), 0.0])
+    n = np.array([-d[1], d[0], 0.0])
+    jaw = 0.01  # half jaw (pad) size drawn, m
+
+    def px(q):
+        u, v, _ = camera.world_to_pixel(q)
+        return int(round(u)), int(round(v))
+
+    ho, hc = grasp.width_open / 2, grasp.width_close / 2
+    corners = [p + s * ho * d + t * jaw * n for s, t in ((1, 1), (1, -1), (-1, -1), (-1, 1))]
+    cv2.polylines(img, [np.array([px(c) for c in corners], np.int32)], True, (255, 80, 0), 2, cv2.LINE_AA)
+    cv2.line(img, px(p - hc * d), px(p + hc * d), (0, 0, 255), 2, cv2.LINE_AA)
+    for s in (-1, 1):
+        cv2.line(img, px(p + s * hc * d - jaw * n), px(p + s * hc * d + jaw * n), (0, 0, 255), 2, cv2.LINE_AA)
+    return img[..., ::-1].copy()
