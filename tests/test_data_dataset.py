@@ -8,7 +8,8 @@ from simgrasp.data.dataset import GraspDataset
 from simgrasp.data.preprocess import PreprocessConfig, crop_affine, preprocess
 from simgrasp.data.writer import write_sample
 from simgrasp.errors import SimgraspError
-from simgrasp.grasp import accuracy, decode, grasp_targets, is_correct
+from simgrasp.grasp import accuracy, grasp_targets, is_correct
+from simgrasp.grasp.decode import decode
 from simgrasp.grasp.rect import params_to_rects, transform_points
 
 torch.set_num_threads(1)

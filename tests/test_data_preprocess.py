@@ -103,3 +103,21 @@ def test_config_dict_round_trip():
     assert PreprocessConfig(output_size=224).width_scale == 112.0  # stored explicitly, not recomputed later
     with pytest.raises(SimgraspError, match="unknown"):
         PreprocessConfig.from_dict({"mode": "d", "size": 3})
+
+
+def test_augmented_view_past_the_image_gets_black_rgb_and_inpainted_depth():
+    from simgrasp.data.augment import augmentation_affine
+
+    rgb, depth = images(120, 160)
+    depth[:, :80] = 0.6  # two levels, left and right
+    depth[50:55, 90:95] = np.nan
+    aug = augmentation_affine(48, rotation=np.deg2rad(45), zoom=0.6)
+    cfg = PreprocessConfig(mode="rgbd", output_size=48, rgb_norm="unit", depth_clip=None)
+    p = preprocess(rgb, depth, cfg, aug)
+    assert np.all(p.x[:3, 0, 0] == 0.0)  # a corner that sees past the source
+    assert np.isfinite(p.depth).all()
+    assert p.depth.min() >= 0.6 - 1e-4 and p.depth.max() <= 0.7 + 1e-4  # inpainted from real depth, not zeros
+    perfect = depth.copy()
+    perfect[50:55, 90:95] = 0.7
+    q = preprocess(rgb, perfect, cfg, aug)  # the all-valid fast path treats the outside the same way
+    assert q.depth.min() >= 0.6 - 1e-4 and q.depth.max() <= 0.7 + 1e-4

@@ -3,8 +3,8 @@ import numpy as np
 import pytest
 import torch
 
-from simgrasp.grasp import Grasp, angle_diff, decode, grasp_targets, grasp_to_rect, is_correct
-from simgrasp.grasp.decode import find_peaks
+from simgrasp.grasp import Grasp, angle_diff, grasp_targets, grasp_to_rect, is_correct
+from simgrasp.grasp.decode import decode, find_peaks
 
 S, SCALE = 224, 112.0
 

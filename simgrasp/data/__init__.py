@@ -6,7 +6,8 @@ from pathlib import Path
 
 from simgrasp.errors import SimgraspError
 from simgrasp.data.sample import GraspReader, Sample
-from simgrasp.data.preprocess import PreprocessConfig, Preprocessed, preprocess
+# (the function preprocess is not re-exported: it would shadow the module simgrasp.data.preprocess)
+from simgrasp.data.preprocess import PreprocessConfig, Preprocessed
 from simgrasp.data.augment import AugmentConfig
 from simgrasp.data.splits import split_indices
 
@@ -33,5 +34,5 @@ def open_reader(root: str | Path, fmt: str = "auto", **kwargs) -> GraspReader:
     raise SimgraspError(f"dataset format must be 'auto', 'jacquard' or 'cornell', got {fmt!r}")
 
 
-__all__ = ["GraspReader", "Sample", "PreprocessConfig", "Preprocessed", "preprocess", "AugmentConfig",
+__all__ = ["GraspReader", "Sample", "PreprocessConfig", "Preprocessed", "AugmentConfig",
            "split_indices", "open_reader"]

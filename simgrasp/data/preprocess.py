@@ -7,7 +7,10 @@ labels) resized to ``output_size``; optional augmentation (a 3x3 affine in
 network pixels, see :mod:`simgrasp.data.augment`) folded into the same warp;
 invalid depth (NaN, inf, 0 or below) inpainted (``cv2.inpaint``, Navier-Stokes);
 the depth mean subtracted (depth invariance) and optionally clipped; RGB
-scaled to [0, 1] and normalised.
+scaled to [0, 1] and normalised.  Where an augmented view looks past the
+source image, RGB is black and depth is inpainted (never a mirrored copy of
+objects without labels).  Strong downscaling is area-averaged first, then a
+bilinear warp: one code path for training, evaluation and detection.
 
 Network input ``x`` is float32 (C, S, S) with channels, by ``mode``:
 ``'rgb'`` -> (R, G, B); ``'d'`` -> (D,); ``'rgbd'`` -> (R, G, B, D).
@@ -176,29 +179,54 @@ def _check_inputs(rgb, depth, cfg: PreprocessConfig) -> tuple[int, int]:
     return int(shape[0]), int(shape[1])
 
 
-def _prescale(img: np.ndarray, s: float) -> tuple[np.ndarray, np.ndarray]:
-    """Area-downscale by about ``s`` (anti-aliasing before the warp); returns image and its 3x3 map."""
-    H, W = img.shape[:2]
-    if s >= 0.75:
-        return img, np.eye(3)
-    w2, h2 = max(int(round(W * s)), 1), max(int(round(H * s)), 1)
-    fx, fy = w2 / W, h2 / H
-    out = cv2.resize(img, (w2, h2), interpolation=cv2.INTER_AREA)
-    return out, np.array([[fx, 0, 0.5 * fx - 0.5], [0, fy, 0.5 * fy - 0.5], [0, 0, 1.0]])
+def _window(A: np.ndarray, hw: tuple[int, int], S: int) -> tuple[slice, slice, np.ndarray]:
+    """The part of the source that the S x S network image sees (plus a margin), and its 3x3 offset.
+
+    Only that part is resized and warped: for the default crop of a 640x480
+    frame it is the central 480x480, a quarter less work.
+    """
+    H, W = hw
+    inv = np.linalg.inv(A)
+    c = np.array([[-0.5, -0.5], [S - 0.5, -0.5], [S - 0.5, S - 0.5], [-0.5, S - 0.5]]) @ inv[:2, :2].T + inv[:2, 2]
+    x0, y0 = (max(int(np.floor(v)) - 2, 0) for v in c.min(axis=0))
+    x1, y1 = min(int(np.ceil(c[:, 0].max())) + 3, W), min(int(np.ceil(c[:, 1].max())) + 3, H)
+    if x1 - x0 < 2 or y1 - y0 < 2:  # looking entirely outside the image: keep it all
+        x0, y0, x1, y1 = 0, 0, W, H
+    return slice(y0, y1), slice(x0, x1), np.array([[1.0, 0, -x0], [0, 1.0, -y0], [0, 0, 1.0]])
 
 
-def _warp(img: np.ndarray, A: np.ndarray, S: int, border: int) -> np.ndarray:
+def _resample(img: np.ndarray, A: np.ndarray, S: int, border: int) -> np.ndarray:
+    """``img`` (source pixels) seen through ``A`` (source -> network px) as an S x S image.
+
+    Strong downscaling is done by area averaging first (no aliasing), then a
+    bilinear warp does the rest, identically for training and inference.
+    """
+    ys, xs, T = _window(A, img.shape[:2], S)
+    img = img[ys, xs]
+    A = A @ np.linalg.inv(T)
+    s = abs(np.linalg.det(A[:2, :2])) ** 0.5
+    if s < 0.75:
+        H, W = img.shape[:2]
+        w2, h2 = max(int(round(W * s)), 1), max(int(round(H * s)), 1)
+        fx, fy = w2 / W, h2 / H
+        img = cv2.resize(img, (w2, h2), interpolation=cv2.INTER_AREA)
+        A = A @ np.linalg.inv(np.array([[fx, 0, 0.5 * fx - 0.5], [0, fy, 0.5 * fy - 0.5], [0, 0, 1.0]]))
     return cv2.warpAffine(img, A[:2], (S, S), flags=cv2.INTER_LINEAR, borderMode=border, borderValue=0)
 
 
 def _net_depth(depth: np.ndarray, A: np.ndarray, cfg: PreprocessConfig) -> np.ndarray:
     S = cfg.output_size
-    valid = (np.isfinite(depth) & (depth > 0)).astype(np.float32)
-    d0 = np.where(valid > 0, depth, 0.0).astype(np.float32)
-    pair = np.dstack([d0, valid])
-    small, P = _prescale(pair, abs(np.linalg.det(A[:2, :2])) ** 0.5)
-    w = _warp(small, A @ np.linalg.inv(P), S, cv2.BORDER_CONSTANT)
-    dw, vw = w[..., 0], w[..., 1]
+    ok_src = np.isfinite(depth) & (depth > 0)
+    if ok_src.all():  # perfect (simulated) depth: no validity channel to carry along
+        dw = _resample(depth.astype(np.float32, copy=False), A, S, cv2.BORDER_CONSTANT)
+        # pixels that sample outside the source (augmentation) are invalid, like holes
+        inside = _inside(A, depth.shape, S)
+        vw = np.ones((S, S), np.float32) if inside else _resample(np.ones(depth.shape, np.float32), A, S,
+                                                                  cv2.BORDER_CONSTANT)
+    else:
+        pair = np.dstack([np.where(ok_src, depth, 0.0).astype(np.float32), ok_src.astype(np.float32)])
+        w = _resample(pair, A, S, cv2.BORDER_CONSTANT)
+        dw, vw = w[..., 0], w[..., 1]
     ok = vw > 0.5
     if not ok.any():
         raise SimgraspError("no valid depth inside the crop (all NaN, inf or <= 0)")
@@ -211,10 +239,16 @@ def _net_depth(depth: np.ndarray, A: np.ndarray, cfg: PreprocessConfig) -> np.nd
     return d.astype(np.float32)
 
 
+def _inside(A: np.ndarray, hw: tuple[int, int], S: int) -> bool:
+    """Whether every network pixel samples inside the source image (no border pixels)."""
+    inv = np.linalg.inv(A)
+    c = np.array([[0, 0], [S - 1, 0], [S - 1, S - 1], [0, S - 1]], float) @ inv[:2, :2].T + inv[:2, 2]
+    return bool((c >= 0).all() and (c[:, 0] <= hw[1] - 1).all() and (c[:, 1] <= hw[0] - 1).all())
+
+
 def _net_rgb(rgb: np.ndarray, A: np.ndarray, cfg: PreprocessConfig) -> np.ndarray:
-    small, P = _prescale(rgb, abs(np.linalg.det(A[:2, :2])) ** 0.5)
     # outside the source: black, never a mirrored copy of objects that has no labels
-    x = _warp(small, A @ np.linalg.inv(P), cfg.output_size, cv2.BORDER_CONSTANT).astype(np.float32) / 255.0
+    x = _resample(rgb, A, cfg.output_size, cv2.BORDER_CONSTANT).astype(np.float32) / 255.0
     if cfg.rgb_norm == "mean":
         x -= x.reshape(-1, 3).mean(axis=0)
     elif cfg.rgb_norm == "imagenet":
