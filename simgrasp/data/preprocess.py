@@ -188,8 +188,10 @@ def _window(A: np.ndarray, hw: tuple[int, int], S: int) -> tuple[slice, slice, n
     H, W = hw
     inv = np.linalg.inv(A)
     c = np.array([[-0.5, -0.5], [S - 0.5, -0.5], [S - 0.5, S - 0.5], [-0.5, S - 0.5]]) @ inv[:2, :2].T + inv[:2, 2]
-    x0, y0 = (max(int(np.floor(v)) - 2, 0) for v in c.min(axis=0))
-    x1, y1 = min(int(np.ceil(c[:, 0].max())) + 3, W), min(int(np.ceil(c[:, 1].max())) + 3, H)
+    # margin: a bilinear tap plus one area-averaging cell (1 / scale source px)
+    m = 2 + int(np.ceil(1.0 / max(abs(np.linalg.det(A[:2, :2])) ** 0.5, 1e-6)))
+    x0, y0 = (max(int(np.floor(v)) - m, 0) for v in c.min(axis=0))
+    x1, y1 = min(int(np.ceil(c[:, 0].max())) + m + 1, W), min(int(np.ceil(c[:, 1].max())) + m + 1, H)
     if x1 - x0 < 2 or y1 - y0 < 2:  # looking entirely outside the image: keep it all
         x0, y0, x1, y1 = 0, 0, W, H
     return slice(y0, y1), slice(x0, x1), np.array([[1.0, 0, -x0], [0, 1.0, -y0], [0, 0, 1.0]])
