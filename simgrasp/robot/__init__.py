@@ -3,12 +3,15 @@
 Public API: ``fk(q) -> (4, 4)`` TCP pose in the robot base frame, ``ik(T, q_near=None)
 -> (7,) | None``, ``ik_q7(T, q7)`` (all solutions for one q7), joint limits ``Q_MIN``,
 ``Q_MAX``, the home configuration ``HOME`` and the model files ``PANDA_XML``, ``HAND_XML``.
+Note that ``simgrasp.robot.ik`` is the function; the module is ``simgrasp.robot.ik``
+only through ``from simgrasp.robot.ik import ...``.
 """
 import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from simgrasp import ASSETS as _ASSETS
+from simgrasp import ASSETS as _ASSETS  # noqa: E402
+from simgrasp.robot.ik import ik, ik_q7  # noqa: E402
 from simgrasp.robot.kinematics import (  # noqa: E402
     HOME,
     Q_MAX,
@@ -27,6 +30,6 @@ PANDA_XML = _ASSETS / "panda" / "panda.xml"
 HAND_XML = _ASSETS / "panda" / "hand.xml"
 
 __all__ = [
-    "fk", "flange_fk", "link_frames", "pose_error", "Q_MIN", "Q_MAX", "HOME",
+    "fk", "ik", "ik_q7", "flange_fk", "link_frames", "pose_error", "Q_MIN", "Q_MAX", "HOME",
     "T_FLANGE_TCP", "TCP_OFFSET", "PANDA_XML", "HAND_XML",
 ]
