@@ -226,9 +226,10 @@ def _net_depth(depth: np.ndarray, A: np.ndarray, cfg: PreprocessConfig) -> np.nd
         vw = np.ones((S, S), np.float32) if inside else _resample(np.ones(depth.shape, np.float32), A, S,
                                                                   cv2.BORDER_CONSTANT)
     else:
-        pair = np.dstack([np.where(ok_src, depth, 0.0).astype(np.float32), ok_src.astype(np.float32)])
-        w = _resample(pair, A, S, cv2.BORDER_CONSTANT)
-        dw, vw = w[..., 0], w[..., 1]
+        d0 = depth.astype(np.float32)  # a copy: the caller's array is not touched
+        d0[~ok_src] = 0.0
+        dw = _resample(d0, A, S, cv2.BORDER_CONSTANT)
+        vw = _resample(ok_src.astype(np.float32), A, S, cv2.BORDER_CONSTANT)
     ok = vw > 0.5
     if not ok.any():
         raise SimgraspError("no valid depth inside the crop (all NaN, inf or <= 0)")
