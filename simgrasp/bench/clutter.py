@@ -120,14 +120,15 @@ def _episode(spec: TrialSpec) -> dict:
     return {
         "objects": names,
         "n_objects": len(names),
-        "dump": {k: v for k, v in dump.items() if k != "in_workspace"},
+        "dump": {k: v for k, v in dump.items() if k not in ("in_workspace", "wall_time")},
+        "dump_wall_time": dump.get("wall_time"),
         "left_workspace": len(left),
         "left_workspace_objects": left,
         "attempts": len(log),
         "end_reason": end,
         "remaining": remaining,
         "attempt_log": log,
-        "success": counts["removed"] == len(names),  # the runner's progress bar shows the share of clear tables
+        "cleared": not remaining,
         **counts,
     }
 
@@ -135,4 +136,5 @@ def _episode(spec: TrialSpec) -> dict:
 def run(run_cfg: dict, ctx_params: dict, out_dir: Path, workers: int, command: list[str], progress: bool = True) -> dict:
     from simgrasp.bench.protocol import execute
 
-    return execute(run_cfg, specs(run_cfg, ctx_params), run_episode, out_dir, workers, command, progress)
+    return execute(run_cfg, specs(run_cfg, ctx_params), run_episode, out_dir, workers, command, progress,
+                   score=lambda ep: (int(ep.get("successes", 0)), int(ep.get("attempts", 0))))

@@ -11,12 +11,12 @@ from simgrasp.bench.summary import SUMMARIZERS
 
 
 def execute(run: dict, specs: list[TrialSpec], fn: Callable[[TrialSpec], dict], out_dir: Path, workers: int,
-            command: list[str], progress: bool = True, success_key: str = "success") -> dict:
+            command: list[str], progress: bool = True, score: Callable[[dict], tuple[int, int]] | None = None) -> dict:
     """Run ``specs`` into ``out_dir`` and write summary.json, timing.json and report.md; return the summary."""
     out_dir = runfolder.prepare(out_dir, run, command)
     t0 = time.perf_counter()
     records = run_trials(specs, fn, out_dir / runfolder.TRIALS, workers=workers, desc=run["protocol"],
-                         progress=progress, success_key=success_key)
+                         progress=progress, score=score)
     wall = time.perf_counter() - t0
     summary = SUMMARIZERS[run["protocol"]](records, run)
     runfolder.write_json(out_dir / runfolder.SUMMARY, summary)

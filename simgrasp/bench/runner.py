@@ -93,10 +93,14 @@ def run_trials(
     desc: str = "trials",
     progress: bool = True,
     success_key: str = "success",
+    score: Callable[[dict], tuple[int, int]] | None = None,
 ) -> list[dict]:
     """Run every spec not already in ``out_file``; return all results sorted by spec order.
 
     ``fn`` must be a module-level function (it is sent to worker processes).
+    ``score``: optional ``rec -> (successes, attempts)`` for the progress bar's
+    running success rate when a trial holds several grasps (a clutter episode);
+    by default each trial counts once, by ``rec[success_key]``.
     """
     specs = list(specs)
     ids = [s.id for s in specs]
@@ -109,20 +113,25 @@ def run_trials(
 
     from tqdm import tqdm
 
-    n_ok = sum(bool(done[i].get(success_key)) for i in ids if i in done)
-    n_done = sum(i in done for i in ids)
-    bar = tqdm(total=len(specs), initial=n_done, desc=desc, disable=not progress, unit="trial", dynamic_ncols=True)
+    if score is None:
+        def score(rec: dict) -> tuple[int, int]:
+            return int(bool(rec.get(success_key))), 1
+
+    n_ok = sum(score(done[i])[0] for i in ids if i in done)
+    n_att = sum(score(done[i])[1] for i in ids if i in done)
+    bar = tqdm(total=len(specs), initial=sum(i in done for i in ids), desc=desc, disable=not progress, unit="trial", dynamic_ncols=True)
 
     def record(rec: dict) -> None:
-        nonlocal n_ok, n_done
+        nonlocal n_ok, n_att
         with out_file.open("a") as fh:
             fh.write(json.dumps(rec, sort_keys=True) + "\n")
             fh.flush()
         done[rec["id"]] = rec
-        n_done += 1
-        n_ok += bool(rec.get(success_key))
+        ok, att = score(rec)
+        n_ok += ok
+        n_att += att
         bar.update(1)
-        bar.set_postfix_str(f"success {100.0 * n_ok / max(n_done, 1):.1f}%")
+        bar.set_postfix_str(f"success {100.0 * n_ok / max(n_att, 1):.1f}%")
 
     try:
         if workers <= 1 or len(todo) <= 1:

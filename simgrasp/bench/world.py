@@ -26,25 +26,12 @@ def _cell(ctx: Any, key: str, objects: list) -> Any:
 
 def single_object_scene(ctx: Any, obj: Any, rng: np.random.Generator) -> Any:
     """A reset cell with ``obj`` alone at a seeded stable pose in the workspace, settled."""
-    try:
-        from simgrasp.objects.placement import place_single
-    except ImportError:  # TEMPORARY until issue 3's placement lands
-        place_single = _tmp_place_single
+    from simgrasp.objects.placement import place_single
+
     cell = _cell(ctx, obj.name, [obj])
     cell.reset()
     place_single(cell, obj.name, rng)
     return cell
-
-
-def _tmp_place_single(cell, name, rng):
-    ws = cell.workspace
-    m = 0.08
-    x = rng.uniform(ws.center[0] - ws.half[0] + m, ws.center[0] + ws.half[0] - m)
-    y = rng.uniform(ws.center[1] - ws.half[1] + m, ws.center[1] + ws.half[1] - m)
-    yaw = rng.uniform(-np.pi, np.pi)
-    q = (np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2))
-    cell.set_object_pose(name, (x, y, cell.resting_height(name, q) + 0.002), q)
-    cell.settle()
 
 
 def clutter_scene(ctx: Any, objects: list, seed: int) -> tuple[Any, dict]:
@@ -56,8 +43,7 @@ def clutter_scene(ctx: Any, objects: list, seed: int) -> tuple[Any, dict]:
         ctx.cells.pop(c).close()
     cell = ctx.cells["clutter"] = Cell(objects)
     cell.reset()
-    report = dump_clutter(cell, [o.name for o in objects], np.random.default_rng(seed))
-    info = dict(report) if isinstance(report, dict) else dict(vars(report))
+    info = dump_clutter(cell, [o.name for o in objects], np.random.default_rng(seed)).to_dict()
     info["in_workspace"] = [n for n in cell.active_objects() if cell.in_workspace(n)]
     return cell, info
 

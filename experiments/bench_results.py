@@ -1,0 +1,70 @@
+"""Run benchmark experiments and export their results to experiments/results/NAME.
+
+    python experiments/bench_results.py single-oracle clutter-oracle --workers 2
+    python experiments/bench_results.py --list
+
+Each experiment (experiments/configs/bench.json) runs into runs/experiments/NAME
+(resumable: start the same command again after an interruption), then the
+small files are copied to experiments/results/NAME: report.md, summary.json,
+config.json, timing.json, plots/, the pictures report.md shows, and
+trials.jsonl when it is under 1 MB.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import shutil
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+CONFIGS = ROOT / "experiments" / "configs" / "bench.json"
+MAX_TRIALS_BYTES = 1 << 20
+
+
+def export(run: Path, dest: Path) -> None:
+    if dest.exists():
+        shutil.rmtree(dest)
+    (dest / "plots").mkdir(parents=True)
+    for f in ("report.md", "summary.json", "config.json", "timing.json"):
+        shutil.copy2(run / f, dest / f)
+    for p in (run / "plots").glob("*.png"):
+        shutil.copy2(p, dest / "plots" / p.name)
+    report = (run / "report.md").read_text()
+    for rel in sorted(set(re.findall(r"\]\((pictures/[^)]+\.png)\)", report))):
+        (dest / rel).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(run / rel, dest / rel)
+    trials = run / "trials.jsonl"
+    if trials.stat().st_size <= MAX_TRIALS_BYTES:
+        shutil.copy2(trials, dest / "trials.jsonl")
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("names", nargs="*")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--list", action="store_true")
+    a = ap.parse_args()
+    exps = json.loads(CONFIGS.read_text())["experiments"]
+    if a.list or not a.names:
+        print("\n".join(f"{k}: simgrasp bench {' '.join(v)}" for k, v in exps.items()))
+        return 0
+    from simgrasp.cli import main as cli
+
+    for name in a.names:
+        if name not in exps:
+            print(f"unknown experiment {name!r} (see --list)", file=sys.stderr)
+            return 2
+        run = ROOT / "runs" / "experiments" / name
+        rc = cli(["bench", *exps[name], "--workers", str(a.workers), "--out", str(run)])
+        if rc:
+            return rc
+        export(run, ROOT / "experiments" / "results" / name)
+        print(f"exported {name} -> experiments/results/{name}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

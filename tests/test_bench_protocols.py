@@ -1,0 +1,141 @@
+"""The benchmark protocols end to end, with a few real simulated trials each (primitives, oracle)."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from simgrasp.bench.runner import read_results
+from simgrasp.cli import main
+
+VOLATILE = {"wall_time", "plan_time", "dump_wall_time"}
+
+
+def _bench(*argv):
+    assert main(["bench", *argv, "--no-progress"]) == 0
+
+
+def _records(run):
+    out = []
+    for r in read_results(Path(run) / "trials.jsonl").values():
+        r = {k: v for k, v in r.items() if k not in VOLATILE}
+        for a in r.get("attempt_log", []):
+            for k in VOLATILE:
+                a.pop(k, None)
+        out.append(r)
+    return out
+
+
+SINGLE = ["single", "--policy", "oracle", "--set", "primitives", "--trials", "4", "--seed", "3"]
+
+
+@pytest.fixture(scope="module")
+def full_run(tmp_path_factory):
+    """One uninterrupted 4-trial oracle run, shared by the tests that compare against it."""
+    run = tmp_path_factory.mktemp("bench") / "full"
+    _bench(*SINGLE, "--out", str(run))
+    return run
+
+
+def test_single_oracle_writes_the_run_folder(full_run):
+    run = full_run
+    for f in ("config.json", "trials.jsonl", "summary.json", "timing.json", "report.md",
+              "plots/per_object_success.png"):
+        assert (run / f).is_file(), f
+    cfg = json.loads((run / "config.json").read_text())
+    assert cfg["run"]["trials"] == 4 and cfg["run"]["policy"]["kind"] == "oracle"
+    assert cfg["provenance"]["command"].startswith("simgrasp bench single --policy oracle")
+    recs = _records(run)
+    assert [r["object"] for r in recs] == ["box", "cylinder", "sphere", "box"]
+    assert [r["pose"] for r in recs] == [0, 0, 0, 1]
+    s = json.loads((run / "summary.json").read_text())
+    assert s["total"]["trials"] == 4
+    assert s["total"]["success"] == sum(r["success"] for r in recs) > 0
+    assert s["per_object"]["box"]["trials"] == 2
+    assert "wall" not in json.dumps(s)  # timing lives in timing.json only
+    assert all("grasp" in r and "image_grasp" in r and not r.get("crash") for r in recs)
+    report = (run / "report.md").read_text()
+    assert "Table 5" in report and "real robot" in report and cfg["provenance"]["command"] in report
+
+
+def test_interrupted_run_resumes_to_the_same_results(full_run, tmp_path):
+    """Kill a real run mid-way (SIGKILL), rerun the same command: same trials and summary as uninterrupted."""
+    part = tmp_path / "part"
+    cmd = [sys.executable, "-m", "simgrasp.cli", "bench", *SINGLE, "--out", str(part), "--no-progress"]
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[1]))
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    trials = part / "trials.jsonl"
+    deadline = time.time() + 120
+    while time.time() < deadline and proc.poll() is None:
+        if trials.exists() and trials.read_text().count("\n") >= 1:
+            break
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    n_before = len(read_results(trials))
+    assert 1 <= n_before < 4, "the kill should land mid-run"
+    assert not (part / "summary.json").exists()
+
+    _bench(*SINGLE, "--out", str(part))
+    assert _records(part) == _records(full_run)
+    assert (part / "summary.json").read_text() == (full_run / "summary.json").read_text()
+
+
+def test_results_do_not_depend_on_workers(full_run, tmp_path):
+    _bench(*SINGLE, "--workers", "2", "--out", str(tmp_path / "w2"))
+    assert _records(tmp_path / "w2") == _records(full_run)
+    assert (tmp_path / "w2" / "summary.json").read_text() == (full_run / "summary.json").read_text()
+
+
+def test_changed_settings_refuse_to_resume(tmp_path, capsys):
+    run = tmp_path / "r"
+    _bench("single", "--policy", "oracle", "--set", "primitives", "--trials", "1", "--out", str(run))
+    rc = main(["bench", "single", "--policy", "oracle", "--set", "primitives", "--trials", "1", "--mu", "0.3",
+               "--out", str(run), "--no-progress"])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and len(err.splitlines()) == 1 and "mu: 0.4 -> 0.3" in err
+
+
+def test_clutter_episode_runs_to_an_end_condition(tmp_path):
+    run = tmp_path / "clutter"
+    _bench("clutter", "--policy", "oracle", "--set", "primitives", "--episodes", "1", "--n-objects", "3",
+           "--out", str(run))
+    (ep,) = _records(run)
+    assert ep["end_reason"] in {"cleared", "no_grasp", "consecutive_failures", "max_attempts"}
+    assert ep["attempts"] == len(ep["attempt_log"]) <= 6
+    assert ep["successes"] == sum(a["success"] for a in ep["attempt_log"])
+    assert ep["removed"] + len(ep["remaining"]) + ep["left_workspace"] <= 3
+    if ep["end_reason"] == "cleared":
+        assert not ep["remaining"]
+    s = json.loads((run / "summary.json").read_text())
+    assert s["total"]["attempts"] == ep["attempts"] and s["total"]["n_objects"] == 3
+    assert "Table 6" in (run / "report.md").read_text()
+
+
+def test_user_policy_module_function_is_loaded_and_used(tmp_path, monkeypatch):
+    """`--policy module:function`: the user's detector is imported and its grasps are executed."""
+    (tmp_path / "userpol.py").write_text(
+        "from pathlib import Path\n"
+        "import sys\n"
+        f"sys.path.insert(0, {str(Path(__file__).resolve().parents[1] / 'examples')!r})\n"
+        "from my_policy import detect as _detect\n"
+        "CALLS = []\n"
+        "def detect(rgb, depth, K):\n"
+        "    CALLS.append(depth.shape)\n"
+        "    return _detect(rgb, depth, K)\n"
+    )
+    monkeypatch.syspath_prepend(str(tmp_path))
+    run = tmp_path / "user"
+    _bench("single", "--policy", "userpol:detect", "--set", "primitives", "--trials", "2", "--out", str(run))
+    import userpol
+
+    assert userpol.CALLS == [(480, 640), (480, 640)]
+    cfg = json.loads((run / "config.json").read_text())
+    assert cfg["run"]["policy"] == {"name": "userpol:detect", "kind": "user", "checkpoint": None,
+                                    "checkpoint_sha256": None}
+    recs = _records(run)
+    assert all(r.get("grasp") and not r.get("crash") for r in recs), recs
