@@ -139,3 +139,29 @@ def test_ik_prefers_the_nearest_solution(q_near):
         assert np.linalg.norm(sol - ref) <= np.linalg.norm(q - ref) + 1e-3
         # Starting from the configuration itself gives it back.
         assert np.abs(ik(fk(q), q_near=q) - q).max() < 1e-9
+
+
+def test_straight_line_tracking_is_continuous():
+    # Solving each waypoint of a straight descent from the previous solution gives a
+    # joint path without branch switches, and moving the joints linearly between
+    # neighbouring waypoints (1 cm apart) keeps the TCP on the line. Near the shoulder
+    # singularity (q2 ~ 0) q1 and q3 turn by up to ~0.45 rad in opposite senses there,
+    # a near-null-space motion that moves the TCP by about a millimetre.
+    rng = np.random.default_rng(5)
+    for _ in range(10):
+        x, y, yaw = rng.uniform([0.3, -0.25, -np.pi], [0.7, 0.25, np.pi])
+        q, path, zs = HOME, [], np.linspace(0.3, 0.02, 29)
+        for z in zs:
+            T = np.eye(4)
+            T[:3, :3] = [[-np.sin(yaw), np.cos(yaw), 0], [np.cos(yaw), np.sin(yaw), 0], [0, 0, -1]]
+            T[:3, 3] = [x, y, z]
+            q = ik(T, q_near=q)
+            assert q is not None
+            path.append(q)
+        path = np.array(path)
+        assert np.abs(np.diff(path, axis=0)).max() < 0.5
+        for a in np.linspace(0.1, 0.9, 9):
+            F = fk((1 - a) * path[:-1] + a * path[1:])
+            target = np.c_[np.full(28, x), np.full(28, y), (1 - a) * zs[:-1] + a * zs[1:]]
+            assert np.linalg.norm(F[:, :3, 3] - target, axis=1).max() < 2e-3
+            assert np.all(F[:, 2, 2] < -np.cos(np.radians(0.5)))  # hand stays vertical

@@ -107,34 +107,80 @@ def test_hand_loads_alone():
     m.site("tcp")
 
 
-# Top-down camera over the workspace as the cell mounts it (approximately): 0.7 m above
-# the table (z = 0 in the base frame), centred at x = 0.5, y = 0, seeing x 0.2..0.8,
-# y -0.35..0.35 at table height.
-CAM = np.array([0.5, 0.0, 0.7])
-HALF_VIEW = np.array([0.3, 0.35])
+def _view_clearance(centre, radius, cam_pos, cam_mat, fovy_deg, aspect):
+    """How far (m) a sphere lies outside a MuJoCo camera's view pyramid (< 0: in view)."""
+    c = np.asarray(cam_mat).reshape(3, 3).T @ (np.asarray(centre) - cam_pos)  # camera frame
+    ty = np.tan(np.radians(fovy_deg) / 2)
+    out = c[2] - radius  # the camera looks along its -z: in front means c_z < 0
+    for axis, t in ((0, ty * aspect), (1, ty)):
+        for side in (-1.0, 1.0):
+            # Side plane through the camera: side * c_axis = t * depth, depth = -c_z.
+            out = max(out, (side * c[axis] + t * c[2]) / np.hypot(1.0, t) - radius)
+    return out
 
 
-def _outside_view(centre, radius):
-    """True if a sphere lies entirely outside the camera's view pyramid."""
-    if centre[2] - radius > CAM[2]:
-        return True
-    h = CAM[2] - centre[2]
-    for axis in (0, 1):
-        k = HALF_VIEW[axis] / CAM[2]
-        for side in (-1, 1):
-            # Inside half-space: side * (p - cam) <= k * h; signed distance to its plane.
-            f = side * (centre[axis] - CAM[axis]) - k * h
-            if f / np.hypot(1.0, k) > radius:
-                return True
-    return False
+def _robot_view_clearance(model, data, cam_pos, cam_mat, fovy, aspect):
+    robot = {model.body(n).id for n in ["link0", "hand", "left_finger", "right_finger"]}
+    robot |= {model.body(f"link{i}").id for i in range(1, 8)}
+    return min(_view_clearance(data.geom_xpos[g], model.geom_rbound[g], cam_pos, cam_mat, fovy, aspect)
+               for g in range(model.ngeom) if model.geom_bodyid[g] in robot)
+
+
+# The cell's top-down camera (assets/workcell.xml): 0.7 m above the table (z = 0 in the
+# base frame) over x = 0.5, y = 0, fovy 45 deg at 640x480, image up = base +x; it sees
+# about x 0.21..0.79, y -0.39..0.39 of the table.
+CAM_POS = np.array([0.5, 0.0, 0.7])
+CAM_MAT = np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])  # columns: x, y, z axes
+CAM_FOVY, CAM_ASPECT = 45.0, 640 / 480
 
 
 def test_home_arm_is_out_of_camera_view(model):
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
     mujoco.mj_forward(model, data)
-    for g in range(model.ngeom):
-        name = model.geom(g).name
-        assert _outside_view(data.geom_xpos[g], model.geom_rbound[g]), name
+    # Every robot geom's bounding sphere is at least 5 cm outside the view.
+    assert _robot_view_clearance(model, data, CAM_POS, CAM_MAT, CAM_FOVY, CAM_ASPECT) > 0.05
     # The check itself can fail: a hand over the workspace is in view.
-    assert not _outside_view(np.array([0.5, 0.0, 0.3]), 0.05)
+    assert _view_clearance([0.5, 0.0, 0.3], 0.05, CAM_POS, CAM_MAT, CAM_FOVY, CAM_ASPECT) < 0
+    data.qpos[:7] = [0, 0, 0, -1.5708, 0, 1.5708, -0.7853]  # Menagerie's home: hand in view
+    mujoco.mj_forward(model, data)
+    assert _robot_view_clearance(model, data, CAM_POS, CAM_MAT, CAM_FOVY, CAM_ASPECT) < 0
+
+
+def test_home_arm_is_out_of_the_scene_cameras_view():
+    from simgrasp import ASSETS
+
+    scene = ASSETS / "scene.xml"
+    if not scene.exists():
+        pytest.skip("no assets/scene.xml yet")
+    m = mujoco.MjModel.from_xml_path(str(scene))
+    data = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, data, m.key("home").id)
+    mujoco.mj_forward(m, data)
+    cam = data.camera("rgbd")
+    w, h = m.cam_resolution[m.camera("rgbd").id]
+    assert _robot_view_clearance(m, data, cam.xpos, cam.xmat, m.cam_fovy[cam.id], w / h) > 0.0
+
+
+def test_servos_hold_home_against_gravity(model):
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
+    for _ in range(500):  # 1 s at the default 2 ms step
+        mujoco.mj_step(model, data)
+    assert np.all(np.isfinite(data.qpos))
+    assert np.abs(data.qpos[:7] - HOME).max() < 0.01
+    assert np.abs(data.qvel[:7]).max() < 1e-3
+
+
+def test_fingers_move_together(model):
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
+    j1, j2 = model.joint("finger_joint1"), model.joint("finger_joint2")
+    data.qpos[[j1.qposadr[0], j2.qposadr[0]]] = 0.02
+    mujoco.mj_forward(model, data)
+    data.ctrl[:7] = HOME
+    for _ in range(250):  # push only finger 1 closed: the coupling drags finger 2 along
+        data.qfrc_applied[j1.dofadr[0]] = -5.0
+        mujoco.mj_step(model, data)
+    a, b = data.qpos[j1.qposadr[0]], data.qpos[j2.qposadr[0]]
+    assert a < 0.015 and abs(a - b) < 1e-3

@@ -3,8 +3,8 @@
 Public API: ``fk(q) -> (4, 4)`` TCP pose in the robot base frame, ``ik(T, q_near=None)
 -> (7,) | None``, ``ik_q7(T, q7)`` (all solutions for one q7), joint limits ``Q_MIN``,
 ``Q_MAX``, the home configuration ``HOME`` and the model files ``PANDA_XML``, ``HAND_XML``.
-Note that ``simgrasp.robot.ik`` is the function; the module is ``simgrasp.robot.ik``
-only through ``from simgrasp.robot.ik import ...``.
+``simgrasp.robot.ik`` is the function (it shadows the submodule's name); reach the
+module's internals with ``from simgrasp.robot.ik import solve_q7``.
 """
 import os
 
