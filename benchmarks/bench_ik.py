@@ -53,6 +53,17 @@ def main(argv=None) -> dict:
     fk(qs)
     fk_batch = args.n / (time.perf_counter() - t)
     found = sum(bool(ik_q7(T, q[6], q)) for T, q in zip(Ts, qs))
+    # Tracking: each pose 1 cm below the last, solved from the previous solution (as the
+    # cell's straight descents are).
+    track = [T.copy() for T in top[:20] for _ in range(10)]
+    for i, T in enumerate(track):
+        T[2, 3] += 0.01 * (10 - i % 10)
+    q_prev = {"q": HOME}
+
+    def _track(T):
+        q = ik(T, q_near=q_prev["q"])
+        q_prev["q"] = HOME if q is None else q
+
     result = {
         "machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} cpus",
         "n": args.n,
@@ -64,6 +75,7 @@ def main(argv=None) -> dict:
         "ik_sweeps_per_s_random_poses": _rate(lambda T: ik(T), Ts[:n_sweep]),
         "ik_sweeps_per_s_top_down_from_home": _rate(lambda T: ik(T, q_near=HOME), top),
         "ik_top_down_found_share": sum(ik(T) is not None for T in top) / len(top),
+        "ik_sweeps_per_s_tracking_lines": _rate(_track, track),
     }
     print(json.dumps({k: (round(v, 4) if isinstance(v, float) else v) for k, v in result.items()}, indent=1))
     return result

@@ -244,9 +244,10 @@ def ik_q7(T, q7: float, q_near=None) -> list[np.ndarray]:
 def ik(T, q_near=None, margin: float = 0.05, n_q7: int = 48) -> np.ndarray | None:
     """Joint angles (7,) that put the TCP at pose T (4x4, base frame), or None.
 
-    Sweeps q7 over its range (n_q7 values, plus q_near's own q7), keeps solutions at least
-    ``margin`` rad inside every joint limit (any within the limits if none is), picks the
-    one nearest q_near (default HOME) in joint space, then refines q7 locally around it.
+    Sweeps q7 over its range (n_q7 values, and 8x finer around q_near's own q7), keeps
+    solutions at least ``margin`` rad inside every joint limit (any within the limits if
+    none is), picks the one nearest q_near (default HOME) in joint space, and refines q7
+    around it when it lies away from q_near's q7.
     The answer is checked by forward kinematics to 1e-6 m / 1e-6 rad. Never raises.
     """
     rows = _valid_pose(T)
@@ -257,12 +258,13 @@ def ik(T, q_near=None, margin: float = 0.05, n_q7: int = 48) -> np.ndarray | Non
     lo, hi = _LO[6] + 1e-9, _HI[6] - 1e-9
     grid = np.linspace(lo, hi, max(int(n_q7), 2))
     step = grid[1] - grid[0]
-    # Coarse pass over the whole q7 range (plus q_near's own q7, so that a pose reached
-    # from q_near comes back as q_near), then a pass 8x finer around the best q7 so far.
+    window = np.linspace(-step, step, 17)  # 8x finer than the grid, +-1 grid step
+    # First pass: the whole q7 range coarsely plus a fine window around q_near's q7 (a
+    # pose reached from q_near comes back as q_near, and tracking a path needs no more).
+    # If the best solution lies elsewhere, a second pass refines q7 around it.
     best = None
-    for q7s in (np.append(grid, np.clip(q_near[6], lo, hi)), None):
-        if q7s is None:
-            q7s = np.clip(best[6] + np.linspace(-step, step, 17), lo, hi)
+    q7s = np.concatenate([grid, np.clip(q_near[6] + window, lo, hi)])
+    for _ in range(2):
         sols = solve_q7(rows, q7s, q_near[0]).reshape(-1, 7)
         sols = sols[~np.isnan(sols[:, 0])]
         if best is not None:
@@ -273,5 +275,8 @@ def ik(T, q_near=None, margin: float = 0.05, n_q7: int = 48) -> np.ndarray | Non
         keep = room >= margin
         pool = sols[keep] if np.any(keep) else sols
         best = pool[np.argmin(np.linalg.norm(pool - q_near, axis=1))]
+        if abs(best[6] - q_near[6]) < step * 7 / 8:
+            break  # inside the fine window already
+        q7s = np.clip(best[6] + window, lo, hi)
     dp, dr = pose_error(fk(best), T)
     return best if (dp < POSE_TOL and dr < POSE_TOL) else None

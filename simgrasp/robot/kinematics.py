@@ -42,22 +42,24 @@ TCP_OFFSET = 0.1034
 HOME = np.array([0.0, -1.2, 0.0, -2.5, 0.0, 1.3, np.pi / 4])
 
 
-def _dh(a: float, d: float, alpha: float, q: np.ndarray) -> np.ndarray:
-    """Rx(alpha) Tx(a) Rz(q) Tz(d), broadcast over the shape of q -> (..., 4, 4)."""
-    ca, sa = np.cos(alpha), np.sin(alpha)
+_CA, _SA = np.cos(DH_ALPHA), np.sin(DH_ALPHA)
+
+
+def _dh(q: np.ndarray) -> np.ndarray:
+    """Rx(alpha_i) Tx(a_i) Rz(q_i) Tz(d_i) for all 8 rows at once: q (..., 8) -> (..., 8, 4, 4)."""
     cq, sq = np.cos(q), np.sin(q)
-    T = np.zeros(np.shape(q) + (4, 4))
+    T = np.zeros(q.shape + (4, 4))
     T[..., 0, 0] = cq
     T[..., 0, 1] = -sq
-    T[..., 0, 3] = a
-    T[..., 1, 0] = sq * ca
-    T[..., 1, 1] = cq * ca
-    T[..., 1, 2] = -sa
-    T[..., 1, 3] = -sa * d
-    T[..., 2, 0] = sq * sa
-    T[..., 2, 1] = cq * sa
-    T[..., 2, 2] = ca
-    T[..., 2, 3] = ca * d
+    T[..., 0, 3] = DH_A
+    T[..., 1, 0] = sq * _CA
+    T[..., 1, 1] = cq * _CA
+    T[..., 1, 2] = -_SA
+    T[..., 1, 3] = -_SA * DH_D
+    T[..., 2, 0] = sq * _SA
+    T[..., 2, 1] = cq * _SA
+    T[..., 2, 2] = _CA
+    T[..., 2, 3] = _CA * DH_D
     T[..., 3, 3] = 1.0
     return T
 
@@ -84,13 +86,11 @@ def _as_q(q) -> np.ndarray:
 def link_frames(q) -> np.ndarray:
     """Poses of joint frames 1..7 and the flange in the base frame: (..., 8, 4, 4)."""
     q = _as_q(q)
-    qs = np.concatenate([q, np.zeros(q.shape[:-1] + (1,))], axis=-1)
-    frames = np.empty(q.shape[:-1] + (8, 4, 4))
-    T = None
-    for i in range(8):
-        Ti = _dh(DH_A[i], DH_D[i], DH_ALPHA[i], qs[..., i])
-        T = Ti if T is None else T @ Ti
-        frames[..., i, :, :] = T
+    local = _dh(np.concatenate([q, np.zeros(q.shape[:-1] + (1,))], axis=-1))
+    frames = np.empty_like(local)
+    frames[..., 0, :, :] = local[..., 0, :, :]
+    for i in range(1, 8):
+        frames[..., i, :, :] = frames[..., i - 1, :, :] @ local[..., i, :, :]
     return frames
 
 
