@@ -9,11 +9,18 @@ its limits for most yaws).
 
 The plan is pre-grasp (``pregrasp_height`` above the grasp), a straight
 descent through IK waypoints, and a straight lift; every waypoint is solved
-with the previous solution as ``q_near`` so the joints move continuously, and
-a jump larger than ``MAX_WAYPOINT_JUMP`` between neighbours (a branch switch
-of the IK) rejects the plan.  Trajectories are joint targets for the arm's
-position servos, one per physics step, with a quintic time scaling (zero
-velocity and acceleration at both ends).
+with the previous solution as ``q_near`` so the joints move continuously.  The
+servos interpolate linearly in joint space between waypoints, so each segment
+is checked where it matters, in Cartesian space: the TCP at the segment's
+joint-space midpoint must stay within ``MAX_PATH_DEVIATION`` of the straight
+line (orientation within ``MAX_ANGLE_DEVIATION``); otherwise the segment is
+split at its Cartesian midpoint (up to ``MAX_SPLITS`` times) and the plan is
+rejected if that does not help (an IK branch switch).  Near the q2 = 0
+singularity, for instance, the IK may split a rotation between joints 1 and 3
+differently at neighbouring waypoints: a large joint change with a harmless
+tool path, which this check accepts.  Trajectories are joint targets for the
+arm's position servos, one per physics step, with a quintic time scaling
+(zero velocity and acceleration at both ends).
 """
 from __future__ import annotations
 
@@ -21,8 +28,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-#: Largest joint change (rad) allowed between two neighbouring Cartesian waypoints.
-MAX_WAYPOINT_JUMP = 0.35
+#: Largest TCP deviation from the straight path at a segment's joint-space midpoint (m, rad).
+MAX_PATH_DEVIATION = 0.002
+MAX_ANGLE_DEVIATION = np.deg2rad(2.0)
+MAX_SPLITS = 3
 
 
 def tcp_pose(position, yaw: float) -> np.ndarray:
@@ -46,20 +55,52 @@ class GraspPlan:
     yaw: float
 
 
+def _deviation(T_a: np.ndarray, T_b: np.ndarray) -> tuple[float, float]:
+    """Position (m) and rotation angle (rad) between two poses."""
+    dR = T_a[:3, :3].T @ T_b[:3, :3]
+    ang = float(np.arccos(np.clip((np.trace(dR) - 1.0) / 2.0, -1.0, 1.0)))
+    return float(np.linalg.norm(T_a[:3, 3] - T_b[:3, 3])), ang
+
+
+def _segment(T_base_world, start, end, yaw, q_a, q_b, a0, a1, depth):
+    """Joint waypoints strictly after q_a up to q_b for the path fraction [a0, a1], or None."""
+    from simgrasp.robot import fk, ik
+
+    am = 0.5 * (a0 + a1)
+    T_mid = T_base_world @ tcp_pose((1 - am) * start + am * end, yaw)
+    dp, da = _deviation(fk(0.5 * (q_a + q_b)), T_mid)
+    if dp <= MAX_PATH_DEVIATION and da <= MAX_ANGLE_DEVIATION:
+        return [q_b]
+    if depth >= MAX_SPLITS:
+        return None
+    q_m = ik(T_mid, q_near=0.5 * (q_a + q_b))
+    if q_m is None:
+        return None
+    q_m = np.asarray(q_m, float)
+    left = _segment(T_base_world, start, end, yaw, q_a, q_m, a0, am, depth + 1)
+    right = None if left is None else _segment(T_base_world, start, end, yaw, q_m, q_b, am, a1, depth + 1)
+    return None if right is None else left + right
+
+
 def _line(T_base_world: np.ndarray, start: np.ndarray, end: np.ndarray, yaw: float, n: int, q_near: np.ndarray):
     from simgrasp.robot import ik
 
-    qs = []
+    alphas = np.linspace(0.0, 1.0, n)
+    qs: list[np.ndarray] = []
     q = q_near
-    for a in np.linspace(0.0, 1.0, n):
+    for i, a in enumerate(alphas):
         T = T_base_world @ tcp_pose((1 - a) * start + a * end, yaw)
         q_new = ik(T, q_near=q)
         if q_new is None:
             return None
         q_new = np.asarray(q_new, float)
-        if qs and np.max(np.abs(q_new - q)) > MAX_WAYPOINT_JUMP:
-            return None
-        qs.append(q_new)
+        if not qs:
+            qs.append(q_new)
+        else:
+            seg = _segment(T_base_world, start, end, yaw, q, q_new, alphas[i - 1], a, 0)
+            if seg is None:
+                return None
+            qs.extend(seg)
         q = q_new
     return np.array(qs)
 
@@ -72,32 +113,37 @@ def plan_grasp(
     pregrasp_height: float = 0.05,
     lift_height: float = 0.15,
     waypoint_step: float = 0.01,
+    lift_step: float = 0.025,
 ) -> GraspPlan | None:
-    """IK plan for a top-down grasp, or None if some waypoint has no solution (for both yaws)."""
+    """IK plan for a top-down grasp, or None if some waypoint has no solution (for both yaws).
+
+    Waypoints every ``waypoint_step`` on the descent (close to the object) and
+    every ``lift_step`` on the lift, both refined by the path check.
+    """
     from simgrasp.robot import ik
 
     T_base_world = np.linalg.inv(T_world_base)
     p = np.asarray(position, float)
     up = np.array([0.0, 0.0, 1.0])
     n_desc = max(2, int(np.ceil(pregrasp_height / waypoint_step)) + 1)
-    n_lift = max(2, int(np.ceil(lift_height / waypoint_step)) + 1)
-    best, best_cost = None, np.inf
+    n_lift = max(2, int(np.ceil(lift_height / lift_step)) + 1)
+    # Rank the two equivalent yaws by the joint motion to their pre-grasp (one IK call each),
+    # then plan the full lines only as far as needed.
+    candidates = []
     for y in (yaw, yaw + np.pi):
         y = float(np.arctan2(np.sin(y), np.cos(y)))
         q_pre = ik(T_base_world @ tcp_pose(p + pregrasp_height * up, y), q_near=np.asarray(q_start, float))
-        if q_pre is None:
-            continue
-        q_pre = np.asarray(q_pre, float)
+        if q_pre is not None:
+            q_pre = np.asarray(q_pre, float)
+            candidates.append((float(np.max(np.abs(q_pre - q_start))), y, q_pre))
+    for _, y, q_pre in sorted(candidates, key=lambda c: c[0]):
         descent = _line(T_base_world, p + pregrasp_height * up, p, y, n_desc, q_pre)
         if descent is None:
             continue
         lift = _line(T_base_world, p, p + lift_height * up, y, n_lift, descent[-1])
-        if lift is None:
-            continue
-        cost = float(np.max(np.abs(q_pre - q_start)))
-        if cost < best_cost:
-            best, best_cost = GraspPlan(q_pre, descent, lift, y), cost
-    return best
+        if lift is not None:
+            return GraspPlan(q_pre, descent, lift, y)
+    return None
 
 
 def quintic(n: int) -> np.ndarray:

@@ -132,6 +132,7 @@ class Cell:
         self._dadr = np.array([m.jnt_dofadr[j] for j in jid], int)
         self._local_vertices = [object_vertices(o) for o in self.specs]
         self._fragility = np.array([np.inf if o.fragility is None else float(o.fragility) for o in self.specs])
+        self._any_fragile = bool(np.isfinite(self._fragility).any())
 
         # Contact monitor tables: geom -> kind, geom -> object index.
         robot_root = m.body(ROBOT_BASE).id
@@ -153,6 +154,8 @@ class Cell:
             elif b == 0 and m.geom(g).name.startswith("table"):
                 kind[g] = _TABLE
         self._geom_kind, self._geom_obj = kind, obj
+        self._is_robot = (kind >= _ROBOT) & (kind <= _RIGHT)
+        self._is_table = kind == _TABLE
         self._geom_body = m.geom_bodyid.copy()
         self._obj_geoms = [np.flatnonzero(obj == i) for i in range(len(self._names))]
         self._contype0 = m.geom_contype.copy()
@@ -360,9 +363,8 @@ class Cell:
         arm_act, grip_act = self._arm_act, self._grip_act
         na = 0 if arm is None else len(arm)
         ng = 0 if grip_cmd is None else len(grip_cmd)
-        kind, gobj, gbody = self._geom_kind, self._geom_obj, self._geom_body
-        nobj = len(self._names)
         cb = self.step_callback
+        contacts = self._contacts
         for i in range(n):
             if i < na:
                 ctrl[arm_act] = arm[i]
@@ -371,53 +373,57 @@ class Cell:
             mujoco.mj_step(m, d)
             if cb is not None:
                 cb()
-            if mon is None or d.ncon == 0:
-                if mon is not None:
-                    mon.squeeze[:] = 0.0
-                continue
-            con = d.contact
-            g = con.geom
-            k = kind[g]
-            if collide:
-                robot = (k >= _ROBOT) & (k <= _RIGHT)
-                r0, r1 = robot[:, 0], robot[:, 1]
-                hit_obj = (r0 & (k[:, 1] == _OBJECT)) | (r1 & (k[:, 0] == _OBJECT))
-                if hit_obj.any():
-                    o = np.where(r0, gobj[g[:, 1]], gobj[g[:, 0]])[hit_obj]
-                    mon.robot_touch[o] = True
-                if not mon.table_touch:
-                    mon.table_touch = bool(((r0 & (k[:, 1] == _TABLE)) | (r1 & (k[:, 0] == _TABLE))).any())
-            if watch:
-                is_obj = k == _OBJECT
-                sel = is_obj[:, 0] | is_obj[:, 1]
-                if not sel.any():
-                    mon.squeeze[:] = 0.0
-                    continue
-                if self._elliptic:
-                    adr = con.efc_address
-                    fn = np.where(adr >= 0, d.efc_force[np.maximum(adr, 0)], 0.0)
-                else:
-                    fn = np.zeros(d.ncon)
-                    for c in np.flatnonzero(sel):
-                        mujoco.mj_contactForce(m, d, int(c), self._force6)
-                        fn[c] = self._force6[0]
-                left = np.zeros(nobj)
-                right = np.zeros(nobj)
-                for side, other in ((0, 1), (1, 0)):
-                    s = is_obj[:, side]
-                    if not s.any():
-                        continue
-                    o = gobj[g[s, side]]
-                    f = fn[s]
-                    ko = k[s, other]
-                    # per (object, other body) summed normal force -> peak
-                    key = o * m.nbody + gbody[g[s, other]]
-                    tot = np.bincount(key, weights=f, minlength=nobj * m.nbody)
-                    np.maximum(mon.peak_force, tot.reshape(nobj, m.nbody).max(axis=1), out=mon.peak_force)
-                    left += np.bincount(o, weights=f * (ko == _LEFT), minlength=nobj)
-                    right += np.bincount(o, weights=f * (ko == _RIGHT), minlength=nobj)
-                np.minimum(left, right, out=mon.squeeze)
-                np.maximum(mon.peak_squeeze, mon.squeeze, out=mon.peak_squeeze)
+            if mon is not None:
+                contacts(mon, collide, watch)
+
+    def _contacts(self, mon: _Monitor, collide: bool, watch: bool) -> None:
+        """Fold this step's contacts into ``mon`` (the hot path: a few vectorised numpy calls)."""
+        d = self.data
+        if d.ncon == 0:
+            mon.squeeze[:] = 0.0
+            return
+        con = d.contact
+        g = con.geom
+        rob = self._is_robot[g]
+        if not rob.any() and not self._any_fragile:
+            mon.squeeze[:] = 0.0  # forces only matter where the robot is or something can break
+            return
+        obj = self._geom_obj[g]
+        if collide:
+            other = g[:, ::-1]
+            touch = rob & (obj[:, ::-1] >= 0)
+            if touch.any():
+                mon.robot_touch[obj[:, ::-1][touch]] = True
+            if not mon.table_touch:
+                mon.table_touch = bool((rob & self._is_table[other]).any())
+        if not watch:
+            return
+        o = obj.ravel()
+        sel = o >= 0
+        if not sel.any():
+            mon.squeeze[:] = 0.0
+            return
+        if self._elliptic:
+            adr = con.efc_address
+            fn = np.where(adr >= 0, d.efc_force[np.maximum(adr, 0)], 0.0)
+        else:
+            fn = np.zeros(d.ncon)
+            for c in np.flatnonzero(sel.reshape(-1, 2).any(axis=1)):
+                mujoco.mj_contactForce(self.model, d, int(c), self._force6)
+                fn[c] = self._force6[0]
+        # both sides of every contact as (object, other geom, normal force) rows
+        og = g[:, ::-1].ravel()[sel]
+        o = o[sel]
+        f = np.repeat(fn, 2)[sel]
+        nobj, nbody = len(self._names), self.model.nbody
+        # summed per (object, other body): independent of MuJoCo's number of contact points
+        tot = np.bincount(o * nbody + self._geom_body[og], weights=f, minlength=nobj * nbody)
+        np.maximum(mon.peak_force, tot.reshape(nobj, nbody).max(axis=1), out=mon.peak_force)
+        ok = self._geom_kind[og]
+        left = np.bincount(o, weights=f * (ok == _LEFT), minlength=nobj)
+        right = np.bincount(o, weights=f * (ok == _RIGHT), minlength=nobj)
+        np.minimum(left, right, out=mon.squeeze)
+        np.maximum(mon.peak_squeeze, mon.squeeze, out=mon.peak_squeeze)
 
     def _validate(self, grasp: WorldGrasp) -> str | None:
         try:
