@@ -117,7 +117,8 @@ def test_unreachable_and_bad_input_give_none():
     nan[0, 3] = np.nan
     sheared = T.copy()
     sheared[3, 0] = 0.5
-    for bad in [far, below, scaled, reflected, nan, sheared, np.eye(3), "pose", None, np.full((4, 4), np.inf)]:
+    infinite = np.full((4, 4), np.inf)
+    for bad in [far, below, scaled, reflected, nan, sheared, infinite, np.eye(3), "pose", None]:
         assert ik(bad) is None
         assert ik_q7(bad, 0.0) == []
     good = T.copy()

@@ -35,7 +35,7 @@ TCP_OFFSET = 0.1034
 
 #: Home configuration: the arm folded up and back over its base with the hand pointing
 #: straight down at x ~ 0.17 m, z ~ 0.50 m, so that nothing of the robot is inside the
-#: view of the top-down camera over the workspace (x 0.2..0.8 m, y +-0.35 m at table
+#: view of the top-down camera over the workspace (about x 0.21..0.79 m, y +-0.39 m at table
 #: height, camera ~0.7 m up); tests/test_robot_kinematics.py checks that against the
 #: MJCF's geoms. q7 = pi/4 turns the hand so its fingers open along the base y axis.
 #: Every joint keeps >= 0.5 rad from its limits, which leaves the IK room to move.
@@ -110,6 +110,7 @@ def pose_error(T_a: np.ndarray, T_b: np.ndarray) -> tuple[np.ndarray, np.ndarray
     R = np.swapaxes(T_a[..., :3, :3], -1, -2) @ T_b[..., :3, :3]
     cos_angle = (np.trace(R, axis1=-2, axis2=-1) - 1.0) / 2.0
     # arccos loses precision near 0; use the norm of the skew part instead there.
-    skew = np.stack([R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0], R[..., 1, 0] - R[..., 0, 1]], -1)
+    skew = np.stack([R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0],
+                     R[..., 1, 0] - R[..., 0, 1]], -1)
     angle = np.arctan2(np.linalg.norm(skew, axis=-1) / 2.0, cos_angle)
     return dp, angle
