@@ -24,7 +24,8 @@ MAX_HULLS = 24
 
 
 def _decompose(mesh, max_convex_hull: int = MAX_HULLS):
-    return coacd_parts(mesh, threshold=THRESHOLD, max_convex_hull=max_convex_hull)
+    # Our meshes are clean and watertight: no remeshing, which would erase 2 mm cup walls.
+    return coacd_parts(mesh, threshold=THRESHOLD, max_convex_hull=max_convex_hull, preprocess="off")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -18,16 +18,20 @@ COACD_PARAMS = dict(preprocess_resolution=50, resolution=2000, mcts_nodes=20, mc
 MAX_HULL_VERTICES = 64
 
 
-def coacd_parts(mesh, threshold: float = 0.05, max_convex_hull: int = -1, rgba=None) -> list[Part]:
-    """Decompose a (preferably watertight) trimesh into convex mesh parts with CoACD."""
+def coacd_parts(mesh, threshold: float = 0.05, max_convex_hull: int = -1, preprocess: str = "auto",
+                rgba=None) -> list[Part]:
+    """Decompose a trimesh into convex mesh parts with CoACD.
+
+    ``preprocess``: CoACD's manifold remeshing ("auto": only if the input is not
+    manifold).  "off" is right for clean watertight meshes with thin walls
+    (cups), which the 50-voxel remeshing would erase.
+    """
     import coacd
     from scipy.spatial import ConvexHull
 
     coacd.set_log_level("error")
     cm = coacd.Mesh(np.asarray(mesh.vertices, float), np.asarray(mesh.faces, int))
-    # A watertight input needs no voxel remeshing, which would erase thin walls (paper cups).
-    mode = "off" if mesh.is_watertight else "on"
-    hulls = coacd.run_coacd(cm, threshold=threshold, max_convex_hull=max_convex_hull, preprocess_mode=mode,
+    hulls = coacd.run_coacd(cm, threshold=threshold, max_convex_hull=max_convex_hull, preprocess_mode=preprocess,
                             max_ch_vertex=MAX_HULL_VERTICES, **COACD_PARAMS)
     parts = []
     for v, _ in hulls:
