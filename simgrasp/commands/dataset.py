@@ -1,0 +1,60 @@
+"""``simgrasp dataset generate``: a simulated grasp dataset in the Jacquard format.
+
+    simgrasp dataset generate --out data/sim_v1 --scenes 3000 --seed 0 --workers 2
+    simgrasp dataset generate --out data/tiny --scenes 3 --no-noise     # quick look
+
+Scenes of procedural training objects (never household50) alone or in small
+piles, rendered by the benchmark camera; candidate grasps from the geometry,
+each verified in the physics; the successful ones written as rectangles.
+Resumable: run the same command again after an interruption.  The same seed
+gives the same dataset whatever the number of workers.
+"""
+from __future__ import annotations
+
+import argparse
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("dataset", help="generate simulated grasp datasets",
+                              description=__doc__.splitlines()[0],
+                              formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__.split("\n", 1)[1])
+    sub = p.add_subparsers(dest="dataset_command", metavar="ACTION")
+    g = sub.add_parser("generate", help="generate (or resume) a dataset", description=__doc__.splitlines()[0])
+    g.add_argument("--out", required=True, help="output folder (created; an existing one is resumed)")
+    g.add_argument("--scenes", type=int, required=True, help="number of scenes")
+    g.add_argument("--seed", type=int, default=0, help="run seed (default 0)")
+    g.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
+    g.add_argument("--noise", dest="noise", action="store_true", default=True,
+                   help="also write noisy stereo depth (default)")
+    g.add_argument("--no-noise", dest="noise", action="store_false", help="perfect depth only")
+    g.add_argument("--candidates", type=int, default=None, help="candidate grasps per scene (default: the config's)")
+    g.add_argument("--objects", default="procedural",
+                   help="object source: 'procedural' (the seed's stream, default) or a trainable set / folder")
+    g.add_argument("--no-progress", action="store_true", help="no progress bar")
+    g.set_defaults(func=run)
+    p.set_defaults(func=lambda args: p.print_help() or 2)
+
+
+def run(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
+    from simgrasp.datagen.generate import GenerateConfig, generate
+    from simgrasp.errors import SimgraspError
+
+    if args.workers < 1:
+        raise SimgraspError(f"--workers must be at least 1, got {args.workers}")
+    cfg = GenerateConfig(seed=args.seed, noise=args.noise, objects=args.objects)
+    if args.candidates is not None:
+        if args.candidates < 1:
+            raise SimgraspError(f"--candidates must be at least 1, got {args.candidates}")
+        cfg = replace(cfg, candidates_per_scene=args.candidates)
+    if cfg.objects != "procedural":
+        from simgrasp.datagen.generate import group_objects
+
+        group_objects(cfg, 0)  # refuse household50 / a bad set before any work
+    man = generate(args.out, args.scenes, cfg, workers=args.workers, progress=not args.no_progress)
+    t = man["totals"]
+    print(f"{t['scenes_done']} scenes ({t['scenes_failed']} failed), {t['grasps']} grasps, "
+          f"candidate success {t['candidate_success_rate']}, {t['scenes_without_grasp']} scenes without a grasp "
+          f"-> {args.out}")
+    return 0 if t["scenes_failed"] == 0 else 1

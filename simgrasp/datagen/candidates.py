@@ -1,0 +1,299 @@
+"""Candidate top-down grasps sampled from object geometry (antipodal pairs).
+
+A candidate is only a proposal: its label comes from a simulated grasp
+(:mod:`simgrasp.datagen.verify`).  Geometry is used to propose grasps that
+have a fair chance, so that the physics budget is not spent on empty air.
+
+Method, for one object of a settled scene (its convex collision parts placed
+at the body's world pose):
+
+1. Sample points on the surface of the parts (area-weighted over hull facets)
+   with their outward normals; keep points whose normal is within
+   ``max_normal_tilt`` of horizontal (a top-down parallel jaw closes
+   horizontally).
+2. The closing direction is the horizontal inward normal, turned by a random
+   angle of up to ``yaw_jitter`` so that yaws are not all axis-aligned.
+3. Along that horizontal line the two contacts are where a finger coming from
+   either side first touches the object: the first entry into and the last
+   exit out of the union of parts (exact ray / convex-polytope clipping).  The
+   sampled point must be the first entry (else it is hidden inside the
+   object), the width must fit the gripper with clearance, and both contact
+   normals must lie inside a friction cone of half-angle ``cone_deg`` around
+   the closing line (antipodal condition).
+4. Reachability from above: each finger column (the pad's footprint beside a
+   contact, at the opening width) must be free of every object in the scene
+   down to the fingertips, the closing segment must not cross another
+   object, and the fingertips must stay above the table.
+5. From the survivors, ``per_object`` candidates are chosen by greedy
+   farthest-point selection in (centre, yaw), so they cover the object.
+
+Round parts are represented by their hull at 32 rim points (within 0.1 mm of
+the true surface for a 2.5 cm radius, see :func:`simgrasp.objects.mjcf.part_vertices`).
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from typing import Sequence
+
+import numpy as np
+from scipy.spatial import ConvexHull
+
+from simgrasp.gripper import MAX_WIDTH
+from simgrasp.objects.mjcf import part_vertices
+from simgrasp.objects.spec import ObjectSpec
+from simgrasp.policies.oracle import OracleConfig
+
+#: Half-length of the rays used to find contacts; every object fits in it.
+_RAY_REACH = 0.3
+
+
+@dataclass(frozen=True)
+class CandidateConfig:
+    """Sampler parameters (stored in the dataset manifest).
+
+    Clearances are the oracle policy's (:class:`simgrasp.policies.oracle.OracleConfig`);
+    the finger dimensions are those of ``assets/panda/hand_body.xml`` (checked
+    against the compiled hand by the tests): the finger body reaches
+    ``finger_thickness`` outwards from the pad's inner face, is ``finger_width``
+    wide across the closing line, and its tip is ``tip_below_tcp`` below the TCP;
+    the pad (the label's jaw size) is ``jaw`` long across the closing line.
+    """
+
+    samples: int = 600             # surface points per object
+    per_object: int = 12           # candidates kept per object
+    max_normal_tilt_deg: float = 25.0
+    yaw_jitter_deg: float = 12.0
+    cone_deg: float = 20.0
+    min_width: float = 0.004       # m, contact-to-contact
+    max_opening: float = MAX_WIDTH
+    clearance: float = OracleConfig.clearance          # m per side, open jaw to object
+    min_clearance: float = OracleConfig.min_clearance  # m per side, below which it does not fit
+    finger_width: float = 0.021
+    finger_thickness: float = 0.021
+    tip_below_tcp: float = 0.009
+    jaw: float = 0.017
+    table_margin: float = 0.002    # m, fingertips at least this far above the table
+    min_depth_below_top: float = 0.004  # m, contact at least this far below the object's top
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+@dataclass
+class Candidate:
+    """A top-down grasp proposal in the world frame.
+
+    ``position``: TCP at the grasp (midpoint of the contacts), ``yaw``: angle
+    about world z of the jaw-opening (closing) line, folded to [-pi/2, pi/2),
+    ``width``: contact-to-contact distance (m), ``target``: the object's body name.
+    """
+
+    position: np.ndarray
+    yaw: float
+    width: float
+    target: str
+    contacts: np.ndarray = field(default_factory=lambda: np.zeros((2, 3)))
+
+
+@dataclass
+class Hull:
+    """A convex part in the world frame: facets ``A x + b <= 0`` inside, with triangles for sampling."""
+
+    points: np.ndarray
+    A: np.ndarray
+    b: np.ndarray
+    triangles: np.ndarray  # (T, 3, 3) facet triangles
+    tri_normal: np.ndarray  # (T, 3)
+
+
+def _quat_mat(q: Sequence[float]) -> np.ndarray:
+    w, x, y, z = np.asarray(q, float) / np.linalg.norm(q)
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def object_hulls(obj: ObjectSpec, pos: Sequence[float], quat: Sequence[float]) -> list[Hull]:
+    """The convex parts of ``obj`` placed at world pose (``pos``, ``quat`` w-x-y-z)."""
+    R, t = _quat_mat(quat), np.asarray(pos, float)
+    hulls = []
+    for part in obj.parts:
+        pts = part_vertices(part) @ R.T + t
+        h = ConvexHull(pts)
+        tri = pts[h.simplices]
+        # Hull facets may be split into several coplanar triangles; each keeps its facet's normal.
+        hulls.append(Hull(pts, h.equations[:, :3], h.equations[:, 3], tri, h.equations[:, :3].copy()))
+    return hulls
+
+
+def ray_union(hulls: list[Hull], origins: np.ndarray, dirs: np.ndarray):
+    """Clip rays ``o + t d`` against a union of convex hulls.
+
+    Returns ``(t_first, n_first, t_last, n_last)``: the first entry into and
+    the last exit from the union, with the outward normals there; ``t`` is
+    NaN for rays that miss.  ``dirs`` need not be unit vectors (t is in their units).
+    """
+    o = np.atleast_2d(origins).astype(float)
+    d = np.atleast_2d(dirs).astype(float)
+    R = len(o)
+    t_first = np.full(R, np.inf)
+    t_last = np.full(R, -np.inf)
+    n_first = np.zeros((R, 3))
+    n_last = np.zeros((R, 3))
+    for h in hulls:
+        denom = d @ h.A.T  # (R, F)
+        num = -(o @ h.A.T + h.b)  # inside half-space i  <=>  denom * t <= num
+        with np.errstate(divide="ignore", invalid="ignore"):
+            tt = num / denom
+        enter = np.where(denom < 0, tt, -np.inf)
+        leave = np.where(denom > 0, tt, np.inf)
+        parallel_out = (denom == 0) & (num < 0)
+        t_in = enter.max(axis=1)
+        t_out = leave.min(axis=1)
+        hit = (t_in <= t_out) & ~parallel_out.any(axis=1) & np.isfinite(t_in) & np.isfinite(t_out)
+        i_in, i_out = enter.argmax(axis=1), leave.argmin(axis=1)
+        better_in = hit & (t_in < t_first)
+        t_first[better_in] = t_in[better_in]
+        n_first[better_in] = h.A[i_in[better_in]]
+        better_out = hit & (t_out > t_last)
+        t_last[better_out] = t_out[better_out]
+        n_last[better_out] = h.A[i_out[better_out]]
+    miss = ~np.isfinite(t_first)
+    t_first[miss] = np.nan
+    t_last[miss] = np.nan
+    return t_first, n_first, t_last, n_last
+
+
+def sample_surface(hulls: list[Hull], n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """``n`` points on the parts' surfaces (area-weighted) and their outward normals."""
+    tris = np.concatenate([h.triangles for h in hulls])
+    normals = np.concatenate([h.tri_normal for h in hulls])
+    area = 0.5 * np.linalg.norm(np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0]), axis=1)
+    idx = rng.choice(len(tris), size=n, p=area / area.sum())
+    r1, r2 = rng.random(n), rng.random(n)
+    s = np.sqrt(r1)
+    a, b, c = tris[idx, 0], tris[idx, 1], tris[idx, 2]
+    pts = (1 - s)[:, None] * a + (s * (1 - r2))[:, None] * b + (s * r2)[:, None] * c
+    return pts, normals[idx]
+
+
+def fold_angle(a: np.ndarray | float) -> np.ndarray | float:
+    """An undirected line angle folded to [-pi/2, pi/2)."""
+    return (np.asarray(a) + np.pi / 2) % np.pi - np.pi / 2
+
+
+def _column_blocked(all_hulls: list[Hull], xy: np.ndarray, z_low: np.ndarray) -> np.ndarray:
+    """True where a vertical line at ``xy`` (K, 2) meets any object above ``z_low`` (K,)."""
+    top = 1.0
+    o = np.c_[xy, np.full(len(xy), top)]
+    d = np.tile([0.0, 0.0, -1.0], (len(xy), 1))
+    t_first, _, _, _ = ray_union(all_hulls, o, d)
+    return np.isfinite(t_first) & (top - t_first > z_low)
+
+
+def sample_candidates(
+    target: str,
+    hulls: list[Hull],
+    others: list[Hull],
+    table_z: float,
+    rng: np.random.Generator,
+    cfg: CandidateConfig | None = None,
+) -> list[Candidate]:
+    """Antipodal top-down candidates on one object (see module doc).
+
+    ``hulls``: the target's parts in the world; ``others``: every other
+    object's parts (obstacles for the fingers); ``table_z``: the table top.
+    """
+    cfg = cfg or CandidateConfig()
+    pts, nrm = sample_surface(hulls, cfg.samples, rng)
+    tilt = np.arcsin(np.clip(np.abs(nrm[:, 2]), 0, 1))
+    keep = tilt <= np.deg2rad(cfg.max_normal_tilt_deg)
+    pts, nrm = pts[keep], nrm[keep]
+    if len(pts) == 0:
+        return []
+    # Closing direction of the finger that touches the sampled point: horizontal, inward, jittered.
+    ang = np.arctan2(-nrm[:, 1], -nrm[:, 0]) + rng.uniform(-1, 1, len(pts)) * np.deg2rad(cfg.yaw_jitter_deg)
+    d = np.c_[np.cos(ang), np.sin(ang), np.zeros(len(pts))]
+    origin = pts - _RAY_REACH * d
+    t_first, n_first, t_last, n_last = ray_union(hulls, origin, d)
+    ok = np.isfinite(t_first) & (np.abs(t_first - _RAY_REACH) < 1e-4)  # the sample is the outer surface
+    width = t_last - t_first
+    ok &= (width >= cfg.min_width) & (width + 2 * cfg.min_clearance <= cfg.max_opening)
+    cos_cone = np.cos(np.deg2rad(cfg.cone_deg))
+    ok &= (np.einsum("ij,ij->i", -n_first, d) >= cos_cone) & (np.einsum("ij,ij->i", n_last, d) >= cos_cone)
+    z = pts[:, 2]
+    top = max(h.points[:, 2].max() for h in hulls)
+    ok &= (z - cfg.tip_below_tcp >= table_z + cfg.table_margin) & (z <= top - cfg.min_depth_below_top)
+    if not ok.any():
+        return []
+    p1 = pts[ok]
+    d = d[ok]
+    w = width[ok]
+    z = z[ok]
+    p2 = p1 + w[:, None] * d
+    centre = 0.5 * (p1 + p2)
+
+    # Finger columns: pad faces at half the opening from the centre, the finger body beyond.
+    half_open = 0.5 * np.minimum(w + 2 * cfg.clearance, cfg.max_opening)
+    perp = np.c_[-d[:, 1], d[:, 0]]
+    free = np.ones(len(p1), bool)
+    all_hulls = hulls + others
+    z_tips = z - cfg.tip_below_tcp
+    for side in (-1.0, 1.0):
+        for along in (0.5, 1.0):  # the pad face region and the finger's outer half
+            r = half_open + along * cfg.finger_thickness
+            for across in (-0.5, 0.0, 0.5):
+                xy = centre[:, :2] + side * r[:, None] * d[:, :2] + across * cfg.finger_width * perp
+                free &= ~_column_blocked(all_hulls, xy, z_tips)
+    if others:
+        # The closing segment must not cross another object (it would be squeezed too).
+        o = centre - half_open[:, None] * d
+        tf, _, _, _ = ray_union(others, o, d * (2 * half_open)[:, None])
+        free &= ~(np.isfinite(tf) & (tf >= 0) & (tf <= 1))
+    idx = np.flatnonzero(free)
+    if len(idx) == 0:
+        return []
+    yaw = fold_angle(np.arctan2(d[:, 1], d[:, 0]))
+    chosen = _spread(centre[idx, :2], yaw[idx], cfg.per_object, rng)
+    out = []
+    for k in idx[chosen]:
+        out.append(Candidate(position=centre[k].copy(), yaw=float(yaw[k]), width=float(w[k]), target=target,
+                             contacts=np.stack([p1[k], p2[k]])))
+    return out
+
+
+def contacts_at(hulls: list[Hull], position, yaw: float, cfg: CandidateConfig | None = None) -> float | None:
+    """Opening (m) the jaws need around ``position`` along ``yaw`` at that height, None if it misses / cannot fit.
+
+    Symmetric about the TCP: twice the farther contact's distance from the
+    centre, so neither jaw lands on the object when it comes down.
+    """
+    cfg = cfg or CandidateConfig()
+    p = np.asarray(position, float)
+    d = np.array([np.cos(yaw), np.sin(yaw), 0.0])
+    t_first, _, t_last, _ = ray_union(hulls, (p - _RAY_REACH * d)[None], d[None])
+    if not np.isfinite(t_first[0]):
+        return None
+    need = 2.0 * max(abs(t_first[0] - _RAY_REACH), abs(t_last[0] - _RAY_REACH))
+    if need + 2 * cfg.min_clearance > cfg.max_opening:
+        return None
+    return float(need)
+
+
+def _spread(xy: np.ndarray, yaw: np.ndarray, k: int, rng: np.random.Generator) -> np.ndarray:
+    """Greedy farthest-point choice of ``k`` indices; 1 cm of offset weighs like 15 deg of yaw."""
+    n = len(xy)
+    if n <= k:
+        return np.arange(n)
+    first = int(rng.integers(n))
+    chosen = [first]
+    dist = np.full(n, np.inf)
+    for _ in range(k - 1):
+        j = chosen[-1]
+        dyaw = np.abs(fold_angle(yaw - yaw[j]))
+        dj = np.hypot(np.linalg.norm(xy - xy[j], axis=1) / 0.01, dyaw / np.deg2rad(15.0))
+        dist = np.minimum(dist, dj)
+        chosen.append(int(np.argmax(dist)))
+    return np.array(chosen)

@@ -1,0 +1,458 @@
+"""Generate a simulated grasp dataset in the Jacquard format (issue 6).
+
+One scene, from its own seed ``derive_seed(run seed, scene index)`` only:
+
+1. **Objects**: procedural training shapes only (never household50, checked
+   by :func:`simgrasp.objects.library.require_trainable`).  Scenes come in
+   *object groups*: group g owns the procedural objects
+   ``proc_<seed>_<g * objects_per_group + k>`` and the ``scenes_per_group``
+   scenes ``g * scenes_per_group ...``; each scene shows one object of its
+   group alone (``p_single``) or a small pile of 2-5 of them.  The group is
+   the scene's object id (its folder name, what object-wise splits group on),
+   so no object of a test group is ever seen in training, piles included.
+2. **Placement** (:mod:`simgrasp.objects.placement`, in the benchmark's own
+   :class:`~simgrasp.simulation.Cell`): a random stable pose and yaw, or the
+   VGN clutter dump.
+3. **Rendering**: the settled objects in a :class:`~simgrasp.datagen.rig.Rig`
+   (the same work cell and camera, the hand parked out of view) give RGB,
+   perfect depth and the object mask; :mod:`simgrasp.datagen.noise` makes the
+   noisy "stereo" depth from the perfect one.
+4. **Candidates** (:mod:`simgrasp.datagen.candidates`): antipodal top-down
+   pairs from the object geometry, about ``candidates_per_scene`` in all.
+5. **Execution exactly as the benchmark would**: each candidate becomes an
+   image grasp (pixel, angle, opening in pixels), which goes through the
+   benchmark's own image-to-world conversion (``DetectorPolicy.propose``:
+   depth read at the pixel, TCP 2 cm below it, clamped above the table) and
+   width rule (``apply_width``: w_c = mu * w_o); the opening is set from the
+   object's width at the height the TCP will actually reach.
+6. **Verification in the physics** (:mod:`simgrasp.datagen.verify`), one
+   trial per candidate from the same saved state.
+7. **Labels**: every successful grasp becomes a rectangle centred on its
+   pixel, opening = the finger gap measured at contact + clearance, jaw size
+   = the finger pad, both in pixels at the grasp depth.
+
+Output (``DIR``): ``<object id>/<scene id>_RGB.png``, ``_perfect_depth.tiff``,
+``_stereo_depth.tiff``, ``_mask.png``, ``_camera.json``, ``_grasps.txt``
+(the Jacquard writer of :mod:`simgrasp.data.writer`) and ``_scene.json``
+(objects, poses, every candidate and its outcome); ``scenes.jsonl`` (one
+record per finished scene, the resume log) and ``manifest.json``.  A scene's
+files are written to a temporary folder and moved into place, the scene
+record last, so an interrupted run never leaves a half-written scene that
+counts as done.
+"""
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import time
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from simgrasp.datagen.candidates import CandidateConfig
+from simgrasp.datagen.noise import DepthNoise
+from simgrasp.datagen.verify import VerifyConfig
+
+#: Bumped whenever a change alters the generated data for a given seed and config.
+GENERATOR_VERSION = "1"
+SCENE_SUFFIX = "_scene.json"
+STEREO_SUFFIX = "_stereo_depth.tiff"
+LOG_NAME = "scenes.jsonl"
+MANIFEST_NAME = "manifest.json"
+TMP_DIR = ".partial"
+
+
+@dataclass(frozen=True)
+class GenerateConfig:
+    """Everything that decides the generated data (stored in the manifest; a resume must match it)."""
+
+    seed: int = 0
+    objects: str = "procedural"  # the procedural stream of ``seed``, or a trainable object set / folder
+    objects_per_group: int = 5
+    scenes_per_group: int = 6
+    p_single: float = 0.4
+    pile_min: int = 2
+    pile_max: int = 5
+    candidates_per_scene: int = 40
+    noise: bool = True
+    depth_noise: DepthNoise = field(default_factory=DepthNoise)
+    candidates: CandidateConfig = field(default_factory=CandidateConfig)
+    verify: VerifyConfig = field(default_factory=VerifyConfig)
+    rig_settle_time: float = 0.1
+    sleep: bool = True  # MuJoCo island sleeping in the verification rig (see rig.py and bench_datagen.py)
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["generator_version"] = GENERATOR_VERSION
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "GenerateConfig":
+        d = dict(d)
+        d.pop("generator_version", None)
+        sub = {"depth_noise": DepthNoise, "candidates": CandidateConfig, "verify": VerifyConfig}
+        kw = {}
+        for k, v in d.items():
+            if k in sub:
+                kw[k] = sub[k](**v)
+            elif k in cls.__dataclass_fields__:
+                kw[k] = v
+        return cls(**kw)
+
+
+# ----------------------------------------------------------------------------- scene plan
+
+
+def scene_id(index: int) -> str:
+    return f"{int(index):06d}"
+
+
+_SET_CACHE: dict[str, list] = {}
+
+
+def _object_set(cfg: GenerateConfig) -> list | None:
+    """The finite object set of ``cfg.objects`` (None for the endless procedural stream), checked trainable."""
+    if cfg.objects == "procedural":
+        return None
+    hit = _SET_CACHE.get(cfg.objects)
+    if hit is None:
+        from simgrasp.objects.library import load_object_set, require_trainable
+
+        hit = require_trainable(load_object_set(cfg.objects), "dataset generation")
+        if len(hit) < cfg.objects_per_group:
+            from simgrasp.errors import SimgraspError
+
+            raise SimgraspError(f"object set {cfg.objects!r} has {len(hit)} objects, fewer than the "
+                                f"{cfg.objects_per_group} of one object group")
+        _SET_CACHE[cfg.objects] = hit
+    return hit
+
+
+def group_of(cfg: GenerateConfig, index: int) -> int:
+    """The object group of scene ``index``; a finite set's groups repeat (same objects, same object id)."""
+    g = int(index) // cfg.scenes_per_group
+    objs = _object_set(cfg)
+    return g if objs is None else g % (len(objs) // cfg.objects_per_group)
+
+
+def object_id(cfg: GenerateConfig, group: int) -> str:
+    """The scene's object id (folder name): its object group."""
+    tag = f"proc{cfg.seed}" if cfg.objects == "procedural" else "set"
+    return f"{tag}_g{group:05d}"
+
+
+def group_objects(cfg: GenerateConfig, group: int):
+    """The objects of a group (deterministic), checked trainable (household50 is refused)."""
+    from simgrasp.objects import procedural
+    from simgrasp.objects.library import require_trainable
+
+    objs = _object_set(cfg)
+    k = cfg.objects_per_group
+    if objs is None:
+        objs = procedural.sample(cfg.seed, k, start=group * k)
+    else:
+        objs = objs[group * k:(group + 1) * k]
+    return require_trainable(objs, "dataset generation")
+
+
+def plan_scene(cfg: GenerateConfig, index: int, rng: np.random.Generator) -> list[int]:
+    """Indices (within the group) of the objects scene ``index`` shows."""
+    if rng.uniform() < cfg.p_single:
+        return [int(rng.integers(cfg.objects_per_group))]
+    hi = min(cfg.pile_max, cfg.objects_per_group)
+    n = int(rng.integers(min(cfg.pile_min, hi), hi + 1))
+    return sorted(int(i) for i in rng.choice(cfg.objects_per_group, size=n, replace=False))
+
+
+# ----------------------------------------------------------------------------- one scene
+
+
+class _Table:
+    """What ``DetectorPolicy.propose`` reads from a cell: the workspace's table height."""
+
+    def __init__(self, workspace) -> None:
+        self.workspace = workspace
+
+
+_CELLS: dict[tuple, Any] = {}
+
+
+def _group_cell(cfg: GenerateConfig, group: int, objs):
+    """The benchmark cell holding a group's objects, kept per worker process.
+
+    Scenes of one group reuse its compiled model and its renderer (the GL
+    context is the costly part of rendering a new model); the cell is reset
+    before every scene, so results never depend on what it did before.
+    """
+    from simgrasp.simulation import Cell
+
+    key = (cfg.seed, cfg.objects, group)
+    cell = _CELLS.get(key)
+    if cell is None:
+        for old in list(_CELLS):
+            _CELLS.pop(old).close()
+        cell = Cell(objs)
+        _CELLS[key] = cell
+    return cell
+
+
+def _place_and_observe(cfg: GenerateConfig, group: int, objs, chosen: list[int], rng: np.random.Generator):
+    """Place the scene's objects in the benchmark cell (single pose or clutter dump) and take its picture.
+
+    Returns ({body name: (pos, quat)}, {body name: ObjectSpec}, workspace,
+    placement info, Observation with mask).
+    """
+    from simgrasp.objects import placement
+
+    cell = _group_cell(cfg, group, objs)
+    cell.reset()
+    all_names = cell.object_names()
+    names = [all_names[i] for i in chosen]
+    if len(names) == 1:
+        rec = placement.place_single(cell, names[0], rng)
+        info = {"kind": "single", "settled": rec.settled}
+    else:
+        rec = placement.dump_clutter(cell, names, rng)
+        info = {"kind": "pile", "settled": rec.settled, "out_of_workspace": rec.out_of_workspace}
+    active = cell.active_objects()
+    poses = {n: cell.object_pose(n) for n in active}
+    specs = {n: cell.spec(n) for n in active}
+    obs = cell.observe(mask=True)
+    return poses, specs, cell.workspace, info, obs
+
+
+def _image_grasp(camera, position, yaw: float, width_open: float, jaw: float, surface_z: float):
+    """The image grasp whose pixel is the visible surface above ``position`` (what to_world reads)."""
+    from simgrasp.grasp.grasp import WorldGrasp
+    from simgrasp.grasp.world import to_image
+
+    top = np.array([position[0], position[1], surface_z])
+    wg = WorldGrasp(position=top, yaw=float(yaw), width_open=float(width_open), width_close=float(width_open))
+    g = to_image(wg, camera, depth_offset=0.0)
+    px_per_m = g.width_open / max(float(width_open), 1e-9)
+    g.length = jaw * px_per_m
+    return g
+
+
+def run_scene(cfg: GenerateConfig, index: int, out_dir: Path) -> dict:
+    """Generate, verify and write scene ``index``; returns its record (also written as ``_scene.json``)."""
+    from simgrasp.bench.runner import derive_seed
+    from simgrasp.data.jacquard import GRASPS_SUFFIX
+    from simgrasp.data.sample import Sample
+    from simgrasp.data.writer import write_sample
+    from simgrasp.datagen.candidates import contacts_at, object_hulls, sample_candidates
+    from simgrasp.datagen.noise import apply_depth_noise
+    from simgrasp.datagen.rig import PlacedObject, Rig
+    from simgrasp.datagen.verify import verify_grasp
+    from simgrasp.gripper import MAX_WIDTH
+    from simgrasp.policies.base import apply_width
+    from simgrasp.policies.image import DetectorPolicy
+
+    t_start = time.perf_counter()
+    out_dir = Path(out_dir)
+    sid = scene_id(index)
+    group = group_of(cfg, index)
+    oid = object_id(cfg, group)
+    final = out_dir / oid / (sid + SCENE_SUFFIX)
+    if final.is_file():  # finished by an earlier run whose log line was lost
+        return json.loads(final.read_text())["record"]
+
+    seed = derive_seed(cfg.seed, index)
+    rng = np.random.default_rng(seed)
+    objs = group_objects(cfg, group)
+    chosen = plan_scene(cfg, index, rng)
+    poses, specs, workspace, place_info, obs = _place_and_observe(cfg, group, objs, chosen,
+                                                                 np.random.default_rng(rng.integers(2**63)))
+    names = list(poses)
+    rgb, depth, camera = obs.rgb, obs.depth, obs.camera
+    noise_rng = np.random.default_rng(rng.integers(2**63))
+    stereo = apply_depth_noise(depth, noise_rng, cfg.depth_noise) if cfg.noise else None
+    timing = {"place_render": time.perf_counter() - t_start}
+
+    # The verification rig starts from the pictured poses (settled: they stay within a fraction of a mm).
+    t = time.perf_counter()
+    rig = Rig([PlacedObject(n, specs[n], *poses[n]) for n in names], sleep=cfg.sleep)
+    rig.settle(max_time=cfg.rig_settle_time)
+    state = rig.get_state()
+    start_poses = {n: [v.tolist() for v in rig.object_pose(n)] for n in names}
+    timing["rig"] = time.perf_counter() - t
+
+    # Candidates per object, the scene's budget shared evenly.
+    t = time.perf_counter()
+    cc = cfg.candidates
+    hulls = {n: object_hulls(specs[n], *rig.object_pose(n)) for n in names}
+    per_obj = max(1, int(np.ceil(cfg.candidates_per_scene / max(len(names), 1))))
+    cand_rng = np.random.default_rng(rng.integers(2**63))
+    cands = []
+    for n in names:
+        others = [h for k in names if k != n for h in hulls[k]]
+        cands += sample_candidates(n, hulls[n], others, workspace.table_z, cand_rng, replace(cc, per_object=per_obj))
+    timing["candidates"] = time.perf_counter() - t
+
+    # Each candidate through the benchmark's image -> world conversion, then the physics.
+    t = time.perf_counter()
+    policy = DetectorPolicy(lambda *_: [], "datagen", mu=cfg.verify.mu)
+    table = _Table(workspace)
+    all_hulls = [h for n in names for h in hulls[n]]
+    trials, rects = [], []
+    for c in cands:
+        trial: dict[str, Any] = {"target": c.target, "yaw": round(float(c.yaw), 5), "width_geom": round(c.width, 5)}
+        surf = _surface_z(all_hulls, c.position[:2], workspace.table_z)
+        g = _image_grasp(camera, c.position, c.yaw, min(c.width + 2 * cc.clearance, MAX_WIDTH), cc.jaw, surf)
+        policy.detect = lambda *_, g=g: [g]
+        try:
+            (wg,) = policy.propose(obs, table)
+        except Exception as exc:  # noqa: BLE001 - no valid depth under the pixel etc.: not executable
+            trial.update(status="not_executable", error=str(exc)[:120])
+            trials.append(trial)
+            continue
+        # The opening the object needs where the TCP will actually be.
+        hit = contacts_at(hulls[c.target], wg.position, wg.yaw, cc)
+        if hit is None:
+            trial.update(status="no_contact_at_height", z=round(float(wg.position[2]), 4))
+            trials.append(trial)
+            continue
+        w_need = hit
+        wg.width_open = min(w_need + 2 * cc.clearance, MAX_WIDTH)
+        wg = apply_width(wg, "adaptive", cfg.verify.mu)
+        res = verify_grasp(rig, state, c.target, wg.position, wg.yaw, wg.width_open, cfg.verify,
+                           fragility=specs[c.target].fragility)
+        trial.update(res.to_dict())
+        trial["position"] = [round(float(v), 5) for v in wg.position]
+        trial["pixel"] = [round(float(g.x), 2), round(float(g.y), 2)]
+        if res.success:
+            w_label = min((res.contact_width if res.contact_width is not None else res.final_width) + 2 * cc.clearance,
+                          MAX_WIDTH)
+            lg = _image_grasp(camera, wg.position, wg.yaw, w_label, cc.jaw, surf)
+            # The label's centre is the pixel the benchmark read; only the opening changes.
+            lg.x, lg.y = g.x, g.y
+            rects.append(lg)
+            trial["label_width_px"] = round(float(lg.width_open), 3)
+        trials.append(trial)
+    timing["verify"] = time.perf_counter() - t
+
+    # Write: temp folder, then move into place, the scene record last.
+    t = time.perf_counter()
+    tmp_root = out_dir / TMP_DIR / sid
+    if tmp_root.exists():
+        shutil.rmtree(tmp_root)
+    from simgrasp.grasp.rect import as_rects
+
+    sample = Sample(rgb=rgb, depth=depth, rects=as_rects(rects) if rects else np.zeros((0, 4, 2)),
+                    object_id=oid, sample_id=sid, camera=camera)
+    prefix = write_sample(tmp_root, sample, mask=(obs.mask >= 0))
+    if stereo is not None:
+        import cv2
+
+        cv2.imwrite(str(prefix.with_name(sid + STEREO_SUFFIX)), stereo)
+    n_ok = int(sum(1 for tr in trials if tr.get("success")))
+    record = {
+        "scene": sid, "index": int(index), "object_id": oid, "group": group,
+        "objects": [specs[n].name for n in names], "n_objects": len(names),
+        "placement": place_info, "candidates": len(cands), "verified": sum(1 for tr in trials if "success" in tr),
+        "succeeded": n_ok, "grasps": len(rects), "success": n_ok > 0,
+        "seed": int(seed), "timing": {k: round(v, 4) for k, v in timing.items()},
+    }
+    scene = {"record": record, "poses": start_poses, "trials": trials}
+    (prefix.with_name(sid + SCENE_SUFFIX)).write_text(json.dumps(scene))
+    dest = out_dir / oid
+    dest.mkdir(parents=True, exist_ok=True)
+    files = sorted(prefix.parent.iterdir(), key=lambda p: (p.name.endswith(GRASPS_SUFFIX), p.name.endswith(SCENE_SUFFIX)))
+    for f in files:
+        os.replace(f, dest / f.name)
+    shutil.rmtree(tmp_root, ignore_errors=True)
+    timing["write"] = time.perf_counter() - t
+    record["timing"] = {k: round(v, 4) for k, v in timing.items()}
+    record["wall_time"] = round(time.perf_counter() - t_start, 4)
+    return record
+
+
+def _surface_z(hulls, xy, table_z: float) -> float:
+    """Height of the highest surface above (x, y): what the camera's depth sees there."""
+    from simgrasp.datagen.candidates import ray_union
+
+    top = 1.0
+    t, _, _, _ = ray_union(hulls, np.array([[xy[0], xy[1], top]]), np.array([[0.0, 0.0, -1.0]]))
+    return float(top - t[0]) if np.isfinite(t[0]) else float(table_z)
+
+
+# ----------------------------------------------------------------------------- the run
+
+
+def _scene_job(spec) -> dict:
+    """Worker entry point (module level: sent to worker processes)."""
+    cfg = GenerateConfig.from_dict(spec.params["config"])
+    return run_scene(cfg, int(spec.params["index"]), Path(spec.params["out"]))
+
+
+def _write_json(path: Path, obj: Any) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(obj, indent=1, sort_keys=True))
+    os.replace(tmp, path)
+
+
+def build_manifest(cfg: GenerateConfig, n_scenes: int, results: list[dict], status: str) -> dict:
+    """The dataset's manifest: config, per-scene objects and counts, totals."""
+    scenes = []
+    for r in results:
+        if r.get("sim_error") or "scene" not in r:
+            scenes.append({"id": r.get("id"), "error": r.get("error", "unknown")})
+            continue
+        scenes.append({k: r[k] for k in ("scene", "object_id", "objects", "n_objects", "candidates", "verified",
+                                         "succeeded", "grasps")})
+    ok = [s for s in scenes if "error" not in s]
+    tried = sum(s["verified"] for s in ok)
+    won = sum(s["succeeded"] for s in ok)
+    return {
+        "generator_version": GENERATOR_VERSION,
+        "seed": cfg.seed,
+        "n_scenes": n_scenes,
+        "status": status,
+        "config": cfg.to_dict(),
+        "format": "jacquard: <object_id>/<scene>_{RGB.png,perfect_depth.tiff,stereo_depth.tiff,mask.png,camera.json,"
+                  "grasps.txt,scene.json}",
+        "totals": {
+            "scenes_done": len(ok), "scenes_failed": len(scenes) - len(ok),
+            "candidates_verified": tried, "candidates_succeeded": won,
+            "candidate_success_rate": round(won / tried, 4) if tried else None,
+            "grasps": sum(s["grasps"] for s in ok),
+            "scenes_without_grasp": sum(1 for s in ok if s["grasps"] == 0),
+            "object_groups": len({s["object_id"] for s in ok}),
+        },
+        "scenes": scenes,
+    }
+
+
+def generate(out: str | Path, n_scenes: int, cfg: GenerateConfig, workers: int = 1, progress: bool = True) -> dict:
+    """Generate (or resume) ``n_scenes`` scenes into ``out``; returns the manifest.
+
+    Scenes already finished are skipped; a different config for the same
+    folder is refused (the data would be a mix of two generators).
+    """
+    from simgrasp.bench.runner import TrialSpec, derive_seed, run_trials
+    from simgrasp.errors import SimgraspError
+
+    out = Path(out)
+    if n_scenes < 1:
+        raise SimgraspError(f"--scenes must be at least 1, got {n_scenes}")
+    out.mkdir(parents=True, exist_ok=True)
+    man_path = out / MANIFEST_NAME
+    if man_path.is_file():
+        try:
+            old = json.loads(man_path.read_text())
+        except json.JSONDecodeError:
+            old = None
+        if old is not None and old.get("config") != cfg.to_dict():
+            raise SimgraspError(f"{out} holds a dataset made with a different seed or configuration "
+                                f"(see {man_path}); use another --out folder")
+    _write_json(man_path, build_manifest(cfg, n_scenes, [], "running"))
+    specs = [TrialSpec(id=scene_id(i), seed=derive_seed(cfg.seed, i), params={"config": cfg.to_dict(), "index": i, "out": str(out)})
+             for i in range(n_scenes)]
+    results = run_trials(specs, _scene_job, out / LOG_NAME, workers=workers, desc="scenes", progress=progress)
+    manifest = build_manifest(cfg, n_scenes, results, "complete")
+    _write_json(man_path, manifest)
+    shutil.rmtree(out / TMP_DIR, ignore_errors=True)
+    return manifest

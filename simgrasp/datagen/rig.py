@@ -1,0 +1,251 @@
+"""The dataset generator's simulation: the work cell, the objects and a free-floating Franka Hand.
+
+Verifying thousands of candidate grasps with the full arm (IK, 7 joint
+servos, motion planning) would cost several times more than the grasp
+itself.  The rig keeps everything that decides whether a grasp holds -- the
+same table, physics options and camera (``assets/workcell.xml``), the same
+hand MJCF with its finger pads, the same gripper servo and force model
+(:func:`simgrasp.gripper.add_gripper_actuator`) and the same objects
+(:func:`simgrasp.objects.mjcf.add_object`) -- and replaces the arm by four
+actuated joints that carry the hand: slides along world x, y, z and a hinge
+about the vertical (yaw).  They are stiff position servos, so the hand moves
+through the physics (it is pushed back by what it touches, it is never
+teleported during contact), with gravity compensation standing in for the
+arm holding the hand up.
+
+The joints are arranged so that their coordinates ARE the tool centre point
+(x, y, z) and the yaw of the jaw-opening direction (0 = opening along world
+x), the quantities of a :class:`simgrasp.grasp.grasp.WorldGrasp`.  When the
+rig is idle the hand is parked outside the camera's view.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Sequence
+
+import mujoco
+import numpy as np
+
+from simgrasp import ASSETS
+from simgrasp import gripper
+from simgrasp.objects.mjcf import add_object
+from simgrasp.objects.spec import ObjectSpec
+
+#: The cell without the arm: table, camera, lights, physics options.
+WORKCELL_XML = ASSETS / "workcell.xml"
+#: The Franka Hand MJCF (hand + fingers), usable on its own.
+HAND_XML = ASSETS / "panda" / "hand.xml"
+#: Names inside the hand MJCF.
+HAND_BODY = "hand"
+TCP_SITE = "tcp"
+FINGER_JOINTS = ("finger_joint1", "finger_joint2")
+CAMERA = "rgbd"
+#: Prefix of everything the hand brings into the rig model.
+PREFIX = "hand/"
+#: TCP pose of the parked hand: beside the table, outside the camera's view and its light's shadow.
+PARK = (0.5, 0.95, 0.45, 0.0)
+
+#: Servo gains of the carrier joints (x, y, z in N/m, N s/m; yaw in N m/rad, N m s/rad).
+#: Stiff enough that a 1 kg object sags the hand by < 0.5 mm, damped near critically
+#: for the hand's ~0.8 kg (kv ~ 2 sqrt(kp m)).
+SLIDE_KP, SLIDE_KV = 20000.0, 300.0
+YAW_KP, YAW_KV = 200.0, 8.0
+#: Force / torque limits of the carrier (the Panda's payload is 3 kg; its joints give tens of N).
+SLIDE_FORCE, YAW_TORQUE = 200.0, 20.0
+
+
+@dataclass
+class PlacedObject:
+    """An object of the scene at its world pose (``quat`` w, x, y, z)."""
+
+    name: str
+    spec: ObjectSpec
+    pos: np.ndarray
+    quat: np.ndarray = field(default_factory=lambda: np.array([1.0, 0.0, 0.0, 0.0]))
+
+
+def _hand_rotation() -> np.ndarray:
+    """Hand frame in the carrier frame: approach (hand z) straight down, fingers opening along carrier x.
+
+    The hand MJCF opens its fingers along its own y axis (Menagerie
+    convention; checked when the rig is built).
+    """
+    return np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+
+
+def _quat_to_mat(q) -> np.ndarray:
+    R = np.zeros(9)
+    mujoco.mju_quat2Mat(R, np.asarray(q, float) / np.linalg.norm(q))
+    return R.reshape(3, 3)
+
+
+def _mat_to_quat(R: np.ndarray) -> np.ndarray:
+    q = np.zeros(4)
+    mujoco.mju_mat2Quat(q, np.asarray(R, float).ravel())
+    return q
+
+
+class Rig:
+    """A compiled rig for one scene.  ``objects`` are placed at their given poses.
+
+    Attributes used by :mod:`simgrasp.datagen.verify`: ``model``, ``data``,
+    ``carrier_qadr`` (qpos addresses of x, y, z, yaw), ``carrier_act`` (their
+    actuator ids), ``gripper_act``, ``finger_qadr``, ``object_bodies``
+    (name -> body id), ``hand_geoms`` (geom ids of the hand and fingers),
+    ``left_geoms`` / ``right_geoms`` (finger geom ids), ``table_geom``.
+    """
+
+    def __init__(self, objects: Sequence[PlacedObject], hand_xml: Path | str = HAND_XML,
+                 workcell_xml: Path | str = WORKCELL_XML, sleep: bool = False) -> None:
+        spec = mujoco.MjSpec.from_file(str(workcell_xml))
+        hand = mujoco.MjSpec.from_file(str(hand_xml))
+        carrier = spec.worldbody.add_body()
+        carrier.name = "carrier"
+        carrier.gravcomp = 1.0
+        for axis_name, jtype, axis in (("x", "slide", (1, 0, 0)), ("y", "slide", (0, 1, 0)),
+                                       ("z", "slide", (0, 0, 1)), ("yaw", "hinge", (0, 0, 1))):
+            j = carrier.add_joint()
+            j.name = f"carrier_{axis_name}"
+            j.type = mujoco.mjtJoint.mjJNT_SLIDE if jtype == "slide" else mujoco.mjtJoint.mjJNT_HINGE
+            j.axis = np.asarray(axis, float)
+            j.armature = 0.01
+        # A massless carrier is singular; a small mass keeps its inertia positive.
+        carrier.mass = 0.01
+        carrier.inertia = np.array([1e-5, 1e-5, 1e-5])
+        carrier.explicitinertial = True
+
+        hb = hand.body(HAND_BODY)
+        tcp = hand.site(TCP_SITE)
+        if hb is None or tcp is None:
+            raise ValueError(f"{hand_xml}: needs a body {HAND_BODY!r} and a site {TCP_SITE!r}")
+        # The hand body keeps its own pose in its parent (the Panda flange's -45 deg turn):
+        # compose the attachment frame so that hand-frame orientation = R and the TCP
+        # (a site of the hand body) lands on the carrier origin.
+        R = _hand_rotation()
+        R_body = _quat_to_mat(hb.quat)
+        tcp_in_parent = np.asarray(hb.pos, float) + R_body @ np.asarray(tcp.pos, float)
+        R_frame = R @ R_body.T
+        frame = carrier.add_frame()
+        frame.pos = -R_frame @ tcp_in_parent
+        frame.quat = _mat_to_quat(R_frame)
+        frame.attach_body(hb, PREFIX, "")
+        for b in spec.bodies:
+            if b.name.startswith(PREFIX):
+                b.gravcomp = 1.0
+        gripper.add_gripper_actuator(spec, tendon=PREFIX + gripper.TENDON)
+        for axis_name in ("x", "y", "z", "yaw"):
+            a = spec.add_actuator()
+            a.name = f"carrier_{axis_name}"
+            a.trntype = mujoco.mjtTrn.mjTRN_JOINT
+            a.target = f"carrier_{axis_name}"
+            kp, kv, lim = (YAW_KP, YAW_KV, YAW_TORQUE) if axis_name == "yaw" else (SLIDE_KP, SLIDE_KV, SLIDE_FORCE)
+            a.gaintype = mujoco.mjtGain.mjGAIN_FIXED
+            a.biastype = mujoco.mjtBias.mjBIAS_AFFINE
+            g = np.zeros(len(a.gainprm))
+            g[0] = kp
+            bprm = np.zeros(len(a.biasprm))
+            bprm[1], bprm[2] = -kp, -kv
+            a.gainprm, a.biasprm = g, bprm
+            a.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
+            a.forcerange = np.array([-lim, lim])
+
+        self.objects = list(objects)
+        for o in self.objects:
+            add_object(spec, o.spec, o.name, pos=o.pos, quat=o.quat)
+        self.spec = spec
+        self.model = spec.compile()
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        self.carrier_qadr = np.array([m.joint(f"carrier_{a}").qposadr[0] for a in ("x", "y", "z", "yaw")])
+        self.carrier_dadr = np.array([m.joint(f"carrier_{a}").dofadr[0] for a in ("x", "y", "z", "yaw")])
+        self.carrier_act = np.array([m.actuator(f"carrier_{a}").id for a in ("x", "y", "z", "yaw")])
+        self.gripper_act = m.actuator(gripper.ACTUATOR).id
+        self.finger_qadr = np.array([m.joint(PREFIX + j).qposadr[0] for j in FINGER_JOINTS])
+        self.finger_dadr = np.array([m.joint(PREFIX + j).dofadr[0] for j in FINGER_JOINTS])
+        self.tendon_id = m.tendon(PREFIX + gripper.TENDON).id
+        self.tcp_site = m.site(PREFIX + TCP_SITE).id
+        self.object_bodies = {o.name: m.body(o.name).id for o in self.objects}
+        hand_bodies = {i for i in range(m.nbody) if m.body(i).name.startswith(PREFIX)}
+        self.hand_geoms = np.array([g for g in range(m.ngeom) if m.geom_bodyid[g] in hand_bodies
+                                    and (m.geom_contype[g] or m.geom_conaffinity[g])])
+        left = m.body(PREFIX + "left_finger").id
+        right = m.body(PREFIX + "right_finger").id
+        self.left_geoms = np.array([g for g in self.hand_geoms if m.geom_bodyid[g] == left])
+        self.right_geoms = np.array([g for g in self.hand_geoms if m.geom_bodyid[g] == right])
+        self.table_geom = m.geom("table").id
+        from simgrasp.scene import workspace_of
+
+        self.workspace = workspace_of(m)
+        self.table_z = self.workspace.table_z
+        self.camera_id = m.camera(CAMERA).id
+        self._check_opening_axis()
+        self.park()
+        mujoco.mj_forward(m, self.data)
+        if sleep:
+            # Island sleeping: objects at rest are not integrated until something touches them.
+            # In a pile most of the contacts are resting ones, and they dominate the step time.
+            m.opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_SLEEP)
+
+    def _check_opening_axis(self) -> None:
+        d = mujoco.MjData(self.model)
+        mujoco.mj_forward(self.model, d)
+        jid = self.model.joint(PREFIX + FINGER_JOINTS[0]).id
+        ax = d.xaxis[jid]
+        if abs(abs(ax[0]) - 1.0) > 1e-6:
+            raise ValueError(f"the hand's fingers must open along its y axis (got world axis {ax} at yaw 0)")
+
+    # -- state -----------------------------------------------------------------------------------
+    def set_hand(self, x: float, y: float, z: float, yaw: float, width: float) -> None:
+        """Place the hand (TCP x, y, z, yaw) with the fingers at opening ``width``, at rest, servos holding it."""
+        d = self.data
+        d.qpos[self.carrier_qadr] = (x, y, z, yaw)
+        d.qvel[self.carrier_dadr] = 0.0
+        d.qpos[self.finger_qadr] = 0.5 * width
+        d.qvel[self.finger_dadr] = 0.0
+        d.ctrl[self.carrier_act] = (x, y, z, yaw)
+        d.ctrl[self.gripper_act] = width
+
+    def park(self) -> None:
+        self.set_hand(*PARK, gripper.MAX_WIDTH)
+
+    def settle(self, max_time: float = 2.0, speed: float = 0.01, check_every: float = 0.1) -> float:
+        """Step until every object is slower than ``speed`` m/s (or ``max_time``); returns the simulated time."""
+        m, d = self.model, self.data
+        n_check = max(1, int(round(check_every / m.opt.timestep)))
+        t = 0.0
+        dofs = [m.body_dofadr[b] for b in self.object_bodies.values()]
+        while t < max_time:
+            for _ in range(n_check):
+                mujoco.mj_step(m, d)
+            t += n_check * m.opt.timestep
+            if all(np.linalg.norm(d.qvel[a:a + 3]) < speed for a in dofs):
+                break
+        return t
+
+    def object_pose(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+        b = self.object_bodies[name]
+        return self.data.xpos[b].copy(), self.data.xquat[b].copy()
+
+    def get_state(self) -> np.ndarray:
+        sig = mujoco.mjtState.mjSTATE_INTEGRATION
+        s = np.zeros(mujoco.mj_stateSize(self.model, sig))
+        mujoco.mj_getState(self.model, self.data, s, sig)
+        return s
+
+    def set_state(self, s: np.ndarray) -> None:
+        """Restore a state from :meth:`get_state` into a fresh ``MjData`` (``self.data`` is replaced).
+
+        Which trees sleep, and the kinematics MuJoCo keeps for sleeping bodies,
+        are not part of ``mj_getState``; a fresh ``MjData`` starts with every
+        body awake, so the restored scene never depends on the trials run
+        before it.  Resting objects fall asleep again within a few steps, long
+        before the hand arrives (the approach alone takes 0.5 s).
+        """
+        self.data = mujoco.MjData(self.model)
+        mujoco.mj_setState(self.model, self.data, s, mujoco.mjtState.mjSTATE_INTEGRATION)
+        mujoco.mj_forward(self.model, self.data)
+
+    def opening(self) -> float:
+        """Current finger gap (m): the tendon length = sum of both finger joints."""
+        return float(self.data.ten_length[self.tendon_id])

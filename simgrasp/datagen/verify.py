@@ -1,0 +1,267 @@
+"""Verify a candidate grasp in the physics: the label of a generated grasp is what happened here.
+
+One trial on a :class:`simgrasp.datagen.rig.Rig`, from a saved scene state,
+with the benchmark cell's motion parameters (:class:`simgrasp.simulation.CellConfig`)
+and its outcome rules:
+
+1. the hand is placed (before any contact) at the pre-grasp, ``pregrasp_height``
+   above the grasp, yawed, the fingers open to w_o; a hand already touching
+   something there is a failure (``pregrasp_collision``, as in VGN);
+2. it descends in a straight line to the grasp at ``approach_speed``;
+3. the gripper servo (the benchmark's force model) is ramped from w_o towards
+   w_c = mu * w_o at the hand's closing speed and left to squeeze for ``squeeze_time``;
+4. the hand lifts ``lift_height`` at ``lift_speed`` and holds ``hold_time``;
+5. success: the target's lowest point ends at least ``success_height`` above
+   the table, the summed normal force between it and any one body never
+   exceeded its fragility limit (the cell's damage rule), and no other object
+   rose more than ``max_other_rise`` with it (``multi``).
+
+Two shortcuts stop a trial early without changing its outcome: a target not
+pinched by both jaws after the squeeze cannot come up (``miss``), and a
+target below the success height during the hold has slipped out (``drop``).
+
+Every motion goes through the carrier's servos inside ``mj_step``; the scene
+is reset between candidates with ``mj_setState`` (no recompile), so a
+candidate's result does not depend on the ones tried before it.
+
+The opening the gripper needed is measured, not assumed: the finger gap at
+the first step both fingers touch the target (``contact_width``).
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import mujoco
+import numpy as np
+
+from simgrasp import gripper
+from simgrasp.datagen.rig import Rig
+from simgrasp.objects.mjcf import object_vertices
+from simgrasp.simulation import CellConfig
+
+_CELL = CellConfig()
+#: Contacts that are only reported, not decisive, are sampled every this many steps.
+_SAMPLE_EVERY = 5
+
+
+@dataclass(frozen=True)
+class VerifyConfig:
+    """Trial parameters (stored in the dataset manifest); defaults are the benchmark cell's."""
+
+    mu: float = 0.4
+    pregrasp_height: float = _CELL.pregrasp_height
+    approach_speed: float = _CELL.approach_speed
+    dwell_time: float = _CELL.dwell_time
+    squeeze_time: float = _CELL.squeeze_time
+    lift_height: float = _CELL.lift_height
+    lift_speed: float = _CELL.lift_speed
+    hold_time: float = _CELL.hold_time
+    success_height: float = _CELL.success_height
+    max_other_rise: float = 0.03
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+@dataclass
+class TrialResult:
+    """One verification trial.  ``status``: success, pregrasp_collision, miss, drop, damage, multi, sim_error."""
+
+    success: bool
+    status: str
+    width_open: float
+    contact_width: float | None
+    final_width: float
+    peak_force: float
+    lift: float
+    collision: bool
+    table_contact: bool
+    sim_time: float
+
+    def to_dict(self) -> dict:
+        out = {}
+        for k, v in asdict(self).items():
+            if isinstance(v, float):
+                v = round(v, 6) if np.isfinite(v) else None
+            out[k] = v
+        return out
+
+
+class _Contacts:
+    """Contact queries on a rig for one target body and the hand's geoms."""
+
+    def __init__(self, rig: Rig, target: str) -> None:
+        m = rig.model
+        self.m, self.d = m, rig.data
+        self.target = rig.object_bodies[target]
+        self.others = np.array([b for n, b in rig.object_bodies.items() if n != target], int)
+        self.is_hand = np.zeros(m.ngeom, bool)
+        self.is_hand[rig.hand_geoms] = True
+        self.side = np.zeros(m.ngeom, int)  # 1 left finger, 2 right finger
+        self.side[rig.left_geoms] = 1
+        self.side[rig.right_geoms] = 2
+        self.is_other = np.zeros(m.nbody, bool)
+        self.is_other[self.others] = True
+        self.table = rig.table_geom
+        self.elliptic = m.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
+
+    def pairs(self) -> tuple[np.ndarray, np.ndarray]:
+        n = self.d.ncon
+        c = self.d.contact
+        return np.asarray(c.geom1[:n]), np.asarray(c.geom2[:n])
+
+    def hand_touching(self) -> tuple[set, bool, bool, bool]:
+        """(fingers touching the target {1, 2}, hand touches another object, hand touches the table, any hand contact)."""
+        g1, g2 = self.pairs()
+        if len(g1) == 0:
+            return set(), False, False, False
+        h1, h2 = self.is_hand[g1], self.is_hand[g2]
+        hand = h1 | h2
+        if not hand.any():
+            return set(), False, False, False
+        gh = np.where(h1, g1, g2)[hand]
+        go = np.where(h1, g2, g1)[hand]
+        bo = self.m.geom_bodyid[go]
+        sides = set(self.side[gh[bo == self.target]].tolist()) - {0}
+        return sides, bool(self.is_other[bo].any()), bool((go == self.table).any()), True
+
+    def target_force(self) -> float:
+        """Largest summed normal force (N) between the target and any one other body.
+
+        The benchmark cell's damage rule (:mod:`simgrasp.simulation`): summing
+        per body makes it independent of how many contact points MuJoCo uses
+        for one face.  With elliptic cones a contact's first efc row is its
+        normal force.
+        """
+        n = self.d.ncon
+        if n == 0:
+            return 0.0
+        g1, g2 = self.pairs()
+        b1, b2 = self.m.geom_bodyid[g1], self.m.geom_bodyid[g2]
+        sel = (b1 == self.target) | (b2 == self.target)
+        if not sel.any():
+            return 0.0
+        if self.elliptic:
+            adr = np.asarray(self.d.contact.efc_address[:n])
+            fn = np.where(adr >= 0, self.d.efc_force[np.maximum(adr, 0)], 0.0)
+        else:
+            fn = np.zeros(n)
+            f6 = np.zeros(6)
+            for i in np.flatnonzero(sel):
+                mujoco.mj_contactForce(self.m, self.d, int(i), f6)
+                fn[i] = f6[0]
+        other = np.where(b1 == self.target, b2, b1)[sel]
+        return float(np.bincount(other, weights=fn[sel], minlength=self.m.nbody).max())
+
+
+def verify_grasp(rig: Rig, state: np.ndarray, target: str, position, yaw: float, width_open: float,
+                 cfg: VerifyConfig | None = None, fragility: float | None = None) -> TrialResult:
+    """Run one grasp trial from ``state`` (see the module doc); the rig is left in the final state."""
+    cfg = cfg or VerifyConfig()
+    rig.set_state(state)
+    m, d = rig.model, rig.data
+    dt = m.opt.timestep
+    x, y, z = (float(v) for v in position)
+    w_o = float(np.clip(width_open, 0.0, gripper.MAX_WIDTH))
+    w_c = cfg.mu * w_o
+    con = _Contacts(rig, target)
+    tb = con.target
+    local = object_vertices(next(o.spec for o in rig.objects if o.name == target))
+    table_z = rig.table_z
+
+    def bottom() -> float:
+        return float((local @ d.xmat[tb].reshape(3, 3).T + d.xpos[tb])[:, 2].min()) - table_z
+
+    z0_target = bottom()
+    z0_others = d.xpos[con.others, 2].copy()
+
+    z_pre = z + cfg.pregrasp_height
+    rig.set_hand(x, y, z_pre, yaw, w_o)
+    mujoco.mj_forward(m, d)
+    t0 = d.time
+    sides, other, table, anyc = con.hand_touching()
+    if anyc:
+        return TrialResult(False, "pregrasp_collision", w_o, None, rig.opening(), 0.0, 0.0, other, table, 0.0)
+
+    collision = table_contact = False
+    peak = 0.0
+    check_force = fragility is not None
+
+    def step(n: int = 1) -> None:
+        nonlocal peak
+        for _ in range(n):
+            mujoco.mj_step(m, d)
+            if check_force:
+                peak = max(peak, con.target_force())
+
+    def result(success: bool, status: str, contact_width, lift: float) -> TrialResult:
+        return TrialResult(success, status, w_o, contact_width, rig.opening(), peak, lift, collision, table_contact,
+                           d.time - t0)
+
+    def unstable() -> bool:
+        return not np.all(np.isfinite(d.qpos))
+
+    # Approach: the carrier's target moves down at approach_speed.  Contacts here are only
+    # reported (collision / table_contact), so they are sampled every few steps.
+    n = max(1, int(np.ceil(cfg.pregrasp_height / (cfg.approach_speed * dt))))
+    for i, zz in enumerate(np.linspace(z_pre, z, n + 1)[1:]):
+        d.ctrl[rig.carrier_act[2]] = zz
+        step()
+        if i % _SAMPLE_EVERY == 0:
+            _, o, t, _ = con.hand_touching()
+            collision |= o
+            table_contact |= t
+    step(int(round(cfg.dwell_time / dt)))  # the servos converge at the grasp pose
+
+    # Close towards mu * w_o, ramped at the hand's speed; contacts every step until both
+    # fingers touch, which gives the opening the grasp needed.
+    contact_width = None
+    for i, w in enumerate(gripper.width_ramp(w_o, w_c, dt)):
+        d.ctrl[rig.gripper_act] = w
+        step()
+        if contact_width is None or i % _SAMPLE_EVERY == 0:
+            s, o, t, _ = con.hand_touching()
+            collision |= o
+            table_contact |= t
+            if contact_width is None and s == {1, 2}:
+                contact_width = rig.opening()
+    for _ in range(int(round(cfg.squeeze_time / dt))):
+        step()
+        if contact_width is None and con.hand_touching()[0] == {1, 2}:
+            contact_width = rig.opening()
+    if unstable():
+        return result(False, "sim_error", contact_width, 0.0)
+    if con.hand_touching()[0] != {1, 2}:
+        # Not pinched between the jaws: nothing will lift it.
+        return result(False, "damage" if (check_force and peak > fragility) else "miss", contact_width, 0.0)
+
+    # Lift, then hold with the height checked every 0.1 s: below the success height after
+    # the lift, the target has slipped out and cannot come back.
+    n = max(1, int(np.ceil(cfg.lift_height / (cfg.lift_speed * dt))))
+    for zz in np.linspace(z, z + cfg.lift_height, n + 1)[1:]:
+        d.ctrl[rig.carrier_act[2]] = zz
+        step()
+    chunk = max(1, int(round(0.1 / dt)))
+    n_hold = int(round(cfg.hold_time / dt))
+    done = 0
+    while done < n_hold:
+        k = min(chunk, n_hold - done)
+        step(k)
+        done += k
+        if unstable():
+            return result(False, "sim_error", contact_width, 0.0)
+        if bottom() < cfg.success_height:
+            break
+
+    height = bottom()
+    lift = height - z0_target
+    other_rise = float(np.max(d.xpos[con.others, 2] - z0_others)) if len(con.others) else 0.0
+    if check_force and peak > fragility:
+        status = "damage"
+    elif height < cfg.success_height:
+        status = "drop"
+    elif other_rise > cfg.max_other_rise:
+        status = "multi"
+    else:
+        status = "success"
+    return result(status == "success", status, contact_width, lift)
