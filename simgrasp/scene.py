@@ -100,29 +100,26 @@ def _digest(objects: Sequence[ObjectSpec], scene_xml: Path) -> str:
 
 
 def build_spec(objects: Sequence[ObjectSpec], scene_xml: str | Path = SCENE_XML):
-    """The cell's ``MjSpec``: scene + gripper actuator + gravity-compensated robot + parked objects.
+    """The cell's ``MjSpec``: scene + gripper actuator + parked objects.
 
     Returns (spec, names) with ``names`` the objects' body names in order.
     """
     import mujoco
 
-    from simgrasp.gripper import ACTUATOR, add_gripper_actuator
+    from simgrasp.gripper import ACTUATOR, MAX_WIDTH, add_gripper_actuator
     from simgrasp.objects.mjcf import add_object
 
     spec = mujoco.MjSpec.from_file(str(scene_xml))
     if spec.actuator(ACTUATOR) is None:
         add_gripper_actuator(spec)
-    # The Franka's controller compensates gravity; without it the position
-    # servos sag a few millimetres under the arm's weight, which is not what a
-    # real Panda does.
-    base = spec.body(ROBOT_BASE)
-    if base is None:
+    if spec.body(ROBOT_BASE) is None:
         raise ValueError(f"{scene_xml}: no body {ROBOT_BASE!r} (is the Panda included?)")
-    for b in [base] + list(base.find_all(mujoco.mjtObj.mjOBJ_BODY)):
-        b.gravcomp = 1.0
     names = unique_names(objects)
     for i, (o, n) in enumerate(zip(objects, names)):
         add_object(spec, o, n, pos=park_position(i))
+        # Objects start parked (no gravity); compiling it in also keeps MuJoCo's
+        # gravity-compensation pass on, so the cell can toggle it at run time.
+        spec.body(n).gravcomp = 1.0
     # Keyframes of the robot alone: pad with the objects' (parked) poses and the gripper ctrl.
     model_nu = None
     for key in spec.keys:
@@ -133,7 +130,7 @@ def build_spec(objects: Sequence[ObjectSpec], scene_xml: str | Path = SCENE_XML)
         if len(key.ctrl):
             if model_nu is None:
                 model_nu = len(spec.actuators)
-            key.ctrl = list(key.ctrl) + [0.08] * (model_nu - len(key.ctrl))
+            key.ctrl = list(key.ctrl) + [MAX_WIDTH] * (model_nu - len(key.ctrl))
     return spec, names
 
 

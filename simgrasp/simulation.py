@@ -451,7 +451,7 @@ class Cell:
         out = Outcome(target=target)
         try:
             self._execute(grasp, target, out)
-        except SimulationError as exc:
+        except (SimulationError, mujoco.FatalError) as exc:
             out.sim_error, out.success, out.error = True, False, str(exc)
         except (KeyError, ValueError) as exc:
             out.error = f"{type(exc).__name__}: {exc}"

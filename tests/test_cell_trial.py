@@ -91,6 +91,11 @@ def test_collision_with_a_neighbour_and_clutter_api():
         cell.remove_object("cylinder")
         assert not cell.in_workspace("cylinder") and cell.active_objects() == ["box"]
         assert cell.object_pose("cylinder")[0][2] > 0.5  # parked, not on the table
+        # without a named target the cell takes what the jaws squeeze
+        cell.reset()
+        _place_box(cell, yaw=0.0)
+        out = cell.execute(WorldGrasp(np.array([0.5, 0.05, 0.03]), 0.0, 0.07, 0.03))
+        assert out.target == "box" and out.success and not out.collision
     finally:
         cell.close()
 

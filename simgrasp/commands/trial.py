@@ -40,8 +40,11 @@ def run(args: argparse.Namespace) -> int:
         raise SimgraspError(f"unknown policy {args.policy!r}: choose one of {', '.join(POLICIES)}")
     if not (0.0 < args.mu <= 1.0) or not np.isfinite(args.mu):
         raise SimgraspError(f"--mu must be in (0, 1], got {args.mu}")
-    if args.view and not _has_display():
-        raise SimgraspError("--view needs a display (no DISPLAY or WAYLAND_DISPLAY set); use --image out.png instead")
+    if args.view:
+        if not _has_display():
+            raise SimgraspError("--view needs a display (no DISPLAY or WAYLAND_DISPLAY set); use --image out.png instead")
+        if "mujoco" not in sys.modules:
+            os.environ["MUJOCO_GL"] = "glfw"  # one GL platform for the window and the camera renders
     from simgrasp.objects.library import find_object
 
     obj = find_object(args.object)
