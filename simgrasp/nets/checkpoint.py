@@ -21,6 +21,7 @@ dict of plain Python values and tensors, read back with
 """
 from __future__ import annotations
 
+import json
 import os
 import pickle
 from dataclasses import dataclass, field
@@ -52,12 +53,12 @@ class Checkpoint:
         d = {
             "format": FORMAT,
             "version": VERSION,
-            "model": self.model.to_dict(),
+            "model": _plain(self.model.to_dict()),
             "input_size": int(self.input_size),
-            "preprocess": dict(self.preprocess),
-            "target": dict(self.target),
-            "decode": dict(self.decode),
-            "provenance": dict(self.provenance),
+            "preprocess": _plain(self.preprocess),
+            "target": _plain(self.target),
+            "decode": _plain(self.decode),
+            "provenance": _plain(self.provenance),
             "state_dict": self.state_dict,
         }
         if self.training is not None:
@@ -81,6 +82,18 @@ class Checkpoint:
             )
         if input_size is not None and int(input_size) != self.input_size:
             raise SimgraspError(f"{src} was trained at {self.input_size} px input, not {input_size}")
+
+
+def _plain(d: dict) -> dict:
+    """JSON-typed copy (numpy scalars -> numbers, tuples -> lists, other objects -> str).
+
+    ``torch.load(weights_only=True)`` refuses any other class, so a stray
+    numpy float or version object in a config would make the file unreadable.
+    """
+    def default(o):
+        return o.item() if hasattr(o, "item") and getattr(o, "ndim", 1) == 0 else str(o)
+
+    return json.loads(json.dumps(dict(d), default=default))
 
 
 def save_checkpoint(path: str | Path, ckpt: Checkpoint) -> Path:

@@ -1,0 +1,38 @@
+"""``simgrasp eval``: rectangle-metric accuracy of a checkpoint on its held-out test fold (paper table 3)."""
+from __future__ import annotations
+
+import argparse
+import json
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "eval",
+        help="accuracy at Jaccard 0.20-0.40 on the held-out test fold (paper table 3)",
+        description="Recomputes the train/val/test split from the seed stored in the checkpoint, so the test "
+                    "fold is the one training held out, and prints the rectangle-metric accuracy of the top "
+                    "grasp per image at Jaccard 0.20 0.25 0.30 0.35 0.40 (angle within 30 deg).",
+    )
+    p.add_argument("--data", required=True, help="the dataset folder the checkpoint was trained on")
+    p.add_argument("--checkpoint", required=True, help="a .pt file written by simgrasp train")
+    p.add_argument("--split", default=None, choices=["image", "object"],
+                   help="must match the checkpoint's training split (default: the checkpoint's)")
+    p.add_argument("--fold", default="test", choices=["test", "val", "train"], help="fold to score (default test)")
+    p.add_argument("--batch-size", type=int, default=8)
+    p.add_argument("--threads", type=int, default=2)
+    p.add_argument("--json", action="store_true", help="print JSON (with per-image best Jaccard index)")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from simgrasp.nets.evaluate import evaluate_checkpoint, format_table3
+
+    res = evaluate_checkpoint(args.data, args.checkpoint, split=args.split, fold=args.fold,
+                              batch_size=args.batch_size, threads=args.threads)
+    if args.json:
+        d = res.to_dict()
+        d["checkpoint"] = str(args.checkpoint)
+        print(json.dumps(d, indent=2))
+    else:
+        print(format_table3(res))
+    return 0

@@ -1,0 +1,142 @@
+"""Rectangle-metric evaluation of a grasp network on a dataset fold (paper 5.2, table 3).
+
+The network's top grasp per image (:func:`simgrasp.grasp.decode.decode`
+with the checkpoint's decoding settings, global maximum of smoothed Q) is
+compared with the image's labelled rectangles, both in network pixels (the
+same similarity map takes both there, and the Jaccard index and angles are
+invariant under it).  Accuracy = share of images whose top grasp has an angle
+within 30 deg and a Jaccard index above the threshold with some label.
+
+:func:`evaluate_checkpoint` recomputes the train/val/test split from the
+seed, mode and fractions stored in the checkpoint, checks that the test fold
+holds the same samples as when training held it out, and scores that fold.
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+import torch
+from torch import nn
+from torch.utils.data import DataLoader
+
+from simgrasp.data.dataset import GraspDataset
+from simgrasp.data.preprocess import PreprocessConfig
+from simgrasp.errors import SimgraspError
+from simgrasp.grasp.decode import decode
+from simgrasp.grasp.grasp import Grasp
+from simgrasp.grasp.metric import THRESHOLDS, max_iou
+from simgrasp.nets.losses import grasp_loss
+
+SPLIT_LABEL = {"image": "IW", "object": "OW"}
+
+
+@dataclass
+class EvalResult:
+    accuracy: dict[float, float]  # Jaccard threshold -> share of images correct
+    n_images: int
+    loss: float | None = None
+    best_iou: list[float] = field(default_factory=list)  # per image: best Jaccard index within 30 deg
+    split: str | None = None
+    fold: str = "test"
+    model: dict | None = None
+    dataset: str | None = None
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["accuracy"] = {f"{k:.2f}": v for k, v in self.accuracy.items()}
+        return d
+
+
+def evaluate_net(net: nn.Module, dataset: GraspDataset, decode_kw: dict | None = None, batch_size: int = 8,
+                 with_loss: bool = False, q_loss: str = "smooth_l1", thresholds=THRESHOLDS,
+                 angle_deg: float = 30.0) -> EvalResult:
+    """Accuracy (and mean loss) of ``net`` on every item of ``dataset`` (which must not augment)."""
+    if dataset.augment:
+        raise ValueError("evaluation data must not be augmented")
+    cfg: PreprocessConfig = dataset.cfg
+    was_training = net.training
+    net.eval()
+    loader = DataLoader(dataset, batch_size=batch_size, shuffle=False)
+    best, losses, weights = [], [], []
+    with torch.inference_mode():
+        for batch in loader:
+            out = net(batch["x"])
+            if with_loss:
+                loss, _ = grasp_loss(out, batch, q_loss)
+                losses.append(float(loss))
+                weights.append(len(batch["x"]))
+            maps = {k: v.numpy() for k, v in out.items()}
+            for b, i in enumerate(batch["index"].tolist()):
+                g = top_grasp(maps, b, cfg.width_scale, decode_kw)
+                best.append(max_iou(g, dataset.rects(i), angle_deg))
+    net.train(was_training)
+    iou = np.asarray(best)
+    acc = {float(t): float(np.mean(iou > t)) for t in thresholds}
+    loss = float(np.average(losses, weights=weights)) if with_loss else None
+    return EvalResult(accuracy=acc, n_images=len(iou), loss=loss, best_iou=[float(v) for v in iou])
+
+
+def top_grasp(maps: dict[str, np.ndarray], b: int, width_scale: float, decode_kw: dict | None = None) -> Grasp:
+    kw = dict(decode_kw or {})
+    kw.pop("n_grasps", None)
+    return decode(maps["q"][b], maps["cos"][b], maps["sin"][b], maps["width"][b], width_scale, n_grasps=1, **kw)[0]
+
+
+def evaluate_checkpoint(data: str, checkpoint: str, split: str | None = None, fold: str = "test",
+                        batch_size: int = 8, threads: int | None = 2) -> EvalResult:
+    """Score a checkpoint on the fold of ``data`` that its training held out (see module doc)."""
+    from simgrasp.data import open_reader
+    from simgrasp.nets.checkpoint import load_checkpoint
+    from simgrasp.nets.detector import Detector
+    from simgrasp.nets.train import dataset_split
+
+    if threads:
+        torch.set_num_threads(int(threads))
+    ck = load_checkpoint(checkpoint)
+    sp = ck.provenance.get("split")
+    if not sp:
+        raise SimgraspError(f"{checkpoint}: no split in its provenance; cannot tell which images training held out")
+    if split is not None and split != sp["mode"]:
+        raise SimgraspError(
+            f"{checkpoint} was trained on an {sp['mode']}-wise split; its {split}-wise {fold} fold would overlap "
+            f"its training data (train another model with --split {split})"
+        )
+    reader = open_reader(data, **({"depth": sp["depth"]} if sp.get("depth") else {}))
+    folds = dataset_split(reader, sp["mode"], sp["fractions"], sp["seed"])
+    ids = [reader.sample_ids[i] for i in folds[fold]]
+    stored = sp.get(f"{fold}_ids")
+    if stored is not None and sorted(stored) != sorted(ids):
+        raise SimgraspError(
+            f"{data} is not the dataset {checkpoint} was trained on: its {fold} fold differs "
+            f"({len(ids)} samples here, {len(stored)} at training time)"
+        )
+    cfg = PreprocessConfig.from_dict(ck.preprocess)
+    ds = GraspDataset(reader, folds[fold], cfg, augment=False)
+    det = Detector.from_checkpoint(ck, channels_last=False)
+    res = evaluate_net(det.net, ds, ck.decode, batch_size=batch_size)
+    res.split, res.fold, res.model, res.dataset = sp["mode"], fold, ck.model.to_dict(), str(data)
+    return res
+
+
+def model_label(model: dict) -> str:
+    """'EDINet-RGBD' style name (the paper's), with the ablation variant when not the full net."""
+    names = {"edinet": "EDINet", "ggcnn": "GG-CNN", "grconvnet": "GR-ConvNet"}
+    s = f"{names.get(model['name'], model['name'])}-{model['input_mode'].upper()}"
+    if model.get("variant") not in (None, "full"):
+        s += f" [{model['variant']}]"
+    return s
+
+
+def format_table3(res: EvalResult) -> str:
+    """The layout of the paper's table 3: accuracy (%) per Jaccard threshold, one row per split."""
+    ths = sorted(res.accuracy)
+    label = model_label(res.model) if res.model else "model"
+    split = SPLIT_LABEL.get(res.split or "", res.split or "?")
+    lines = [
+        f"{label} on {res.dataset}: {res.fold} fold, {split} split, {res.n_images} images",
+        f"{'Model':<24}{'Splitting':<11}" + "Jaccard index".center(8 * len(ths)),
+        " " * 35 + "".join(f"{t:>8.2f}" for t in ths),
+        f"{label:<24}{split + ' (%)':<11}" + "".join(f"{100 * res.accuracy[t]:>8.1f}" for t in ths),
+    ]
+    return "\n".join(lines)

@@ -1,0 +1,128 @@
+"""Training and evaluation on a tiny synthetic Jacquard-format set: the loss falls, the trained
+net beats an untrained one on the rectangle metric, runs are seeded and resumable."""
+import json
+
+import cv2
+import numpy as np
+import pytest
+import torch
+
+from simgrasp.cli import main
+from simgrasp.data import open_reader
+from simgrasp.data.dataset import GraspDataset
+from simgrasp.data.preprocess import PreprocessConfig
+from simgrasp.data.sample import Sample
+from simgrasp.data.writer import write_sample
+from simgrasp.errors import SimgraspError
+from simgrasp.grasp.rect import params_to_rects
+from simgrasp.nets.checkpoint import load_checkpoint
+from simgrasp.nets.evaluate import evaluate_checkpoint, evaluate_net
+from simgrasp.nets.registry import build_model
+from simgrasp.nets.train import TrainConfig, dataset_split, train
+
+torch.set_num_threads(1)
+SIZE = 64
+
+
+def write_fixture(root, n=40, n_objects=10, seed=0):
+    """Top-down RGB-D images of one box or ellipse on a table, labelled with grasps across its short axis."""
+    rng = np.random.default_rng(seed)
+    for i in range(n):
+        depth = np.full((SIZE, SIZE), 0.70, np.float32)
+        rgb = np.full((SIZE, SIZE, 3), 90, np.uint8)
+        L, W = rng.uniform(0.35, 0.55) * SIZE, rng.uniform(0.12, 0.2) * SIZE
+        cx, cy = rng.uniform(0.35, 0.65, size=2) * SIZE
+        phi = rng.uniform(-np.pi / 2, np.pi / 2)  # the short axis: the jaws open along (cos phi, -sin phi)
+        box = ((cx, cy), (W, L), -np.degrees(phi))
+        mask = np.zeros((SIZE, SIZE), np.uint8)
+        if i % 2:
+            cv2.ellipse(mask, box, 1, -1)
+        else:
+            cv2.fillPoly(mask, [np.round(cv2.boxPoints(box)).astype(np.int32)], 1)
+        m = mask > 0
+        depth[m] = 0.70 - rng.uniform(0.03, 0.06)
+        rgb[m] = rng.integers(140, 255, size=3)
+        t = np.linspace(-0.3, 0.3, 5) * L  # grasp centres along the long axis (sin phi, cos phi)
+        rects = params_to_rects(cx + t * np.sin(phi), cy + t * np.cos(phi), np.full(5, phi), np.full(5, 1.4 * W),
+                                np.full(5, 0.12 * SIZE))
+        write_sample(root, Sample(rgb=rgb, depth=depth, rects=rects, object_id=f"obj{i % n_objects:02d}",
+                                  sample_id=f"s{i:03d}"))
+
+
+@pytest.fixture(scope="module")
+def data(tmp_path_factory):
+    root = tmp_path_factory.mktemp("nets_data")
+    write_fixture(root)
+    return root
+
+
+ARGS = ["--size", str(SIZE), "--batch-size", "4", "--threads", "1", "--fractions", "0.6,0.2,0.2", "--quiet"]
+
+
+@pytest.fixture(scope="module")
+def run(data, tmp_path_factory):
+    out = tmp_path_factory.mktemp("nets_run") / "run"
+    assert main(["train", "--data", str(data), "--out", str(out), "--epochs", "12", "--lr", "3e-3", *ARGS]) == 0
+    return out
+
+
+def test_loss_falls_and_trained_beats_untrained(data, run, capsys):
+    log = [dict(r) for r in __import__("csv").DictReader(open(run / "log.csv"))]
+    assert len(log) == 12
+    assert float(log[-1]["train_loss"]) < 0.5 * float(log[0]["train_loss"])
+    assert float(log[-1]["val_loss"]) < 0.5 * float(log[0]["val_loss"])
+    trained = evaluate_checkpoint(str(data), str(run / "best.pt"))
+    ck = load_checkpoint(run / "best.pt")
+    sp = ck.provenance["split"]
+    reader = open_reader(data)
+    test = dataset_split(reader, sp["mode"], sp["fractions"], sp["seed"])["test"]
+    ds = GraspDataset(reader, test, PreprocessConfig.from_dict(ck.preprocess))
+    torch.manual_seed(123)
+    untrained = evaluate_net(build_model(ck.model), ds, ck.decode)
+    assert trained.n_images == untrained.n_images == 8
+    assert trained.accuracy[0.25] > untrained.accuracy[0.25]
+    assert np.mean(trained.best_iou) > np.mean(untrained.best_iou) + 0.1
+    # the CLI prints the same numbers (JSON) and a table-3 layout
+    assert main(["eval", "--data", str(data), "--checkpoint", str(run / "best.pt"), "--json", "--threads", "1"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["accuracy"]["0.25"] == trained.accuracy[0.25] and out["split"] == "image"
+    assert main(["eval", "--data", str(data), "--checkpoint", str(run / "best.pt"), "--threads", "1"]) == 0
+    table = capsys.readouterr().out
+    assert "0.20" in table and "0.40" in table and "IW (%)" in table and "EDINet-RGBD" in table
+    # provenance: what is needed to reproduce the run
+    assert ck.provenance["seed"] == 0 and ck.provenance["command"].startswith("simgrasp train")
+    assert ck.preprocess["output_size"] == SIZE and ck.decode["sigma"] > 0
+
+
+def test_same_seed_same_weights_and_resume_continues_exactly(data, tmp_path):
+    def cfg(out, epochs):
+        return TrainConfig(data=str(data), out=str(tmp_path / out), size=SIZE, epochs=epochs, batch_size=8,
+                           fractions=(0.6, 0.2, 0.2), threads=1, lr_step=1, seed=5)
+
+    train(cfg("a", 2), progress=False)
+    train(cfg("b", 2), progress=False)
+    train(cfg("c", 1), progress=False)
+    train(cfg("c", 2), resume=True, progress=False)
+    a, b, c = (load_checkpoint(tmp_path / r / "last.pt").state_dict for r in "abc")
+    assert all(torch.equal(a[k], b[k]) for k in a)
+    assert all(torch.equal(a[k], c[k]) for k in a)
+    assert load_checkpoint(tmp_path / "c" / "last.pt").provenance["epochs"] == 2
+    with pytest.raises(SimgraspError, match="already holds a run"):
+        train(cfg("a", 3), progress=False)
+    with pytest.raises(SimgraspError, match="already trained 2 of 2"):
+        train(cfg("a", 2), resume=True, progress=False)
+
+
+def test_clear_errors(data, run, tmp_path):
+    assert main(["train", "--data", str(tmp_path / "missing"), "--out", str(tmp_path / "r"), *ARGS]) == 2
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(SimgraspError, match="no Jacquard"):
+        train(TrainConfig(data=str(tmp_path / "empty"), out=str(tmp_path / "r")), progress=False)
+    with pytest.raises(SimgraspError, match="image-wise split"):
+        evaluate_checkpoint(str(data), str(run / "best.pt"), split="object")
+    with pytest.raises(SimgraspError, match="not found"):
+        evaluate_checkpoint(str(data), str(tmp_path / "none.pt"))
+    other = tmp_path / "other"
+    write_fixture(other, n=20, seed=9)
+    with pytest.raises(SimgraspError, match="not the dataset"):
+        evaluate_checkpoint(str(other), str(run / "best.pt"))
