@@ -33,7 +33,7 @@ def export(run: Path, dest: Path) -> None:
     for p in (run / "plots").glob("*.png"):
         shutil.copy2(p, dest / "plots" / p.name)
     report = (run / "report.md").read_text()
-    for rel in sorted(set(re.findall(r"\]\((pictures/[^)]+\.png)\)", report))):
+    for rel in sorted(set(re.findall(r"(pictures/[^)\"]+\.png)", report))):
         (dest / rel).parent.mkdir(parents=True, exist_ok=True)
         shutil.copy2(run / rel, dest / rel)
     trials = run / "trials.jsonl"

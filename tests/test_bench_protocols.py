@@ -12,7 +12,7 @@ import pytest
 from simgrasp.bench.runner import read_results
 from simgrasp.cli import main
 
-VOLATILE = {"wall_time", "plan_time", "dump_wall_time"}
+VOLATILE = {"wall_time", "plan_time", "execute_time", "dump_wall_time"}
 
 
 def _bench(*argv):
@@ -139,3 +139,52 @@ def test_user_policy_module_function_is_loaded_and_used(tmp_path, monkeypatch):
                                     "checkpoint_sha256": None}
     recs = _records(run)
     assert all(r.get("grasp") and not r.get("crash") for r in recs), recs
+
+
+def _untrained_checkpoint(path, name="edinet", mode="rgbd"):
+    """A real checkpoint file of a randomly initialised network (plumbing only: no claim about its grasps)."""
+    import torch
+
+    from simgrasp.data.preprocess import PreprocessConfig
+    from simgrasp.nets.checkpoint import Checkpoint, save_checkpoint
+    from simgrasp.nets.registry import ModelConfig, build_model
+
+    torch.manual_seed(0)
+    cfg = ModelConfig(name=name, input_mode=mode)
+    pre = PreprocessConfig(mode=mode, output_size=224)
+    from dataclasses import asdict
+
+    save_checkpoint(path, Checkpoint(model=cfg, input_size=224, preprocess=asdict(pre),
+                                     state_dict=build_model(cfg).state_dict()))
+    return path
+
+
+def test_network_policy_runs_from_a_checkpoint(tmp_path, capsys):
+    ckpt = _untrained_checkpoint(tmp_path / "edinet.pt")
+    run = tmp_path / "net"
+    _bench("single", "--policy", "edinet", "--checkpoint", str(ckpt), "--set", "primitives", "--trials", "1",
+           "--out", str(run))
+    cfg = json.loads((run / "config.json").read_text())
+    assert cfg["run"]["policy"]["kind"] == "network" and len(cfg["run"]["policy"]["checkpoint_sha256"]) == 64
+    (rec,) = _records(run)
+    assert not rec.get("crash"), rec.get("traceback")
+    assert rec.get("grasp") or rec.get("no_grasp")
+    # The checkpoint must hold the architecture the policy names.
+    rc = main(["bench", "single", "--policy", "ggcnn", "--checkpoint", str(ckpt), "--out", str(tmp_path / "x")])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and len(err.splitlines()) == 1 and "edinet" in err
+
+
+def test_mu_sweep_grasps_the_same_scenes_at_every_mu(tmp_path):
+    run = tmp_path / "mu"
+    _bench("mu-sweep", "--policy", "oracle", "--set", "primitives", "--trials", "2", "--mu", "0.2,0.5",
+           "--out", str(run))
+    recs = _records(run)
+    assert [r["mu_key"] for r in recs] == ["0.2", "0.2", "0.5", "0.5"]
+    assert [r["seed"] for r in recs[:2]] == [r["seed"] for r in recs[2:]]  # paired scenes
+    for a, b in zip(recs[:2], recs[2:]):
+        assert b["grasp"]["width_open"] == a["grasp"]["width_open"]
+        assert abs(b["grasp"]["width_close"] - 2.5 * a["grasp"]["width_close"]) < 1e-9  # w_c = mu * w_o
+    s = json.loads((run / "summary.json").read_text())
+    assert sorted(s["per_mu"]) == ["0.2", "0.5"] and s["per_mu"]["0.2"]["trials"] == 2
+    assert (run / "plots" / "mu_sweep.png").is_file()

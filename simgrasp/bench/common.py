@@ -125,6 +125,8 @@ def attempt(ctx: WorkerContext, cell: Any, target: str | None, seed: int, pic_id
     g = grasps[0]
     outcome = cell.execute(g, target)
     rec.update(outcome.to_dict())
+    # The outcome's wall time covers execution only; the runner stamps the whole trial's.
+    rec["execute_time"] = rec.pop("wall_time", None)
     rec["grasp"] = g.to_dict()
     rec["n_candidates"] = len(grasps)
     try:

@@ -78,15 +78,17 @@ def _pictures(run_dir: Path, records: list[dict]) -> list[str]:
     lines = ["Style of the paper's figure 5: the blue rectangle is the opening width w_o as the gripper approaches, "
              "the red \"I\" the closing width w_c it is commanded to close to.", ""]
     pdir = run_dir / runfolder.PICTURES
+    cells = []
     for label, a in fails + oks:
         obs = pdir / a["picture"]["file"]
         if not obs.exists():
             continue
         out = obs.with_name(obs.name.replace(".obs.png", ".png"))
         status = a.get("status", "miss")
-        target = a.get("target") or "?"
         render_picture(obs, a["image_grasp"], a["picture"]["box"], out, caption=f"{label}: {status}")
-        lines.append(f"![{label}: {status} ({target})]({runfolder.PICTURES}/{out.name})")
+        cells.append(f'<img src="{runfolder.PICTURES}/{out.name}" width="240" alt="{label}: {status}">')
+    # Four to a row: inline images sit side by side in rendered markdown.
+    lines += [" ".join(cells[i:i + 4]) for i in range(0, len(cells), 4)]
     return lines
 
 
@@ -193,7 +195,7 @@ def write_report(run_dir: Path) -> Path:
     records = list(read_results(run_dir / runfolder.TRIALS).values())
     lines += ["## Grasp pictures", ""] + _pictures(run_dir, sorted(records, key=lambda r: r["id"])) + [""]
     lines += _timing(run_dir)
-    lines += ["Results are simulated (MuJoCo physics, simulated Panda and Franka Hand, household50 models); the "
+    lines += ["Results are simulated (MuJoCo physics, simulated Panda and Franka Hand, simulated objects); the "
               "paper's numbers are real-robot results on the authors' objects and are shown for the shape of the "
               "comparison only.", ""]
     out = run_dir / runfolder.REPORT

@@ -42,6 +42,14 @@ _TRAIN_HINT = {
     "ggcnn": "--model ggcnn --input d",
     "grconvnet": "--model grconvnet --input rgbd",
 }
+#: Network policy name -> (architecture, input mode) its checkpoint must hold.
+ARCHITECTURE = {
+    "edinet": ("edinet", "rgbd"),
+    "edinet-rgb": ("edinet", "rgb"),
+    "edinet-d": ("edinet", "d"),
+    "ggcnn": ("ggcnn", None),
+    "grconvnet": ("grconvnet", None),
+}
 BUILTIN = tuple(NETWORKS) + ("oracle",)
 
 
@@ -93,6 +101,10 @@ def resolve_policy(name: str, checkpoint: str | os.PathLike | None = None) -> Po
                 f"{_TRAIN_HINT[name]} --out {path}` (issue 6), or pass --checkpoint FILE"
             )
         path = path.resolve()
+        from simgrasp.nets.checkpoint import load_checkpoint
+
+        model, mode = ARCHITECTURE[name]
+        load_checkpoint(path).check(model=model, input_mode=mode)  # one-line SimgraspError if not
         return PolicySpec(name, "network", str(path), _sha256(path))
     if checkpoint is not None:
         raise SimgraspError(f"--checkpoint applies only to network policies ({', '.join(NETWORKS)}), not {name!r}")
