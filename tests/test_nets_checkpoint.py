@@ -6,7 +6,7 @@ from simgrasp.errors import SimgraspError
 from simgrasp.nets.checkpoint import Checkpoint, load_checkpoint, load_weights, save_checkpoint
 from simgrasp.nets.registry import ModelConfig, build_model
 
-torch.set_num_threads(2)
+torch.set_num_threads(1)
 
 
 def _ckpt(cfg: ModelConfig, net) -> Checkpoint:

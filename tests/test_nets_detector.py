@@ -15,7 +15,7 @@ from simgrasp.nets.detector import Detector, load_detector
 from simgrasp.nets.latency import run_latency, synthetic_frame
 from simgrasp.nets.registry import MODELS, ModelConfig, build_model
 
-torch.set_num_threads(2)
+torch.set_num_threads(1)
 
 
 @pytest.mark.parametrize("name", MODELS)
@@ -86,7 +86,7 @@ def test_latency_runs_and_reports_ratios(capsys):
     assert all(r.median_ms > 0 and r.p90_ms >= r.median_ms * 0.999 and r.params > 0 for r in res)
     assert res[1].ratio_to_grconvnet == pytest.approx(1.0)
     assert main(["latency", "--models", "ggcnn", "--input", "d", "--size", "64", "--repeats", "2",
-                 "--frame", "128x96", "--json"]) == 0
+                 "--frame", "128x96", "--json", "--threads", "1"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["results"][0]["model"] == "ggcnn" and out["results"][0]["ratio_to_grconvnet"] is None
     assert main(["latency", "--models", "resnet"]) == 2

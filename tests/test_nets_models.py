@@ -7,7 +7,7 @@ from simgrasp.nets.blocks import MAP_NAMES, count_parameters
 from simgrasp.nets.edinet import VARIANTS
 from simgrasp.nets.registry import INPUT_CHANNELS, MODELS, ModelConfig, build_model
 
-torch.set_num_threads(2)
+torch.set_num_threads(1)
 
 
 def _run(cfg: ModelConfig, size: int, batch: int = 2) -> dict:

@@ -84,7 +84,7 @@ def top_grasp(maps: dict[str, np.ndarray], b: int, width_scale: float, decode_kw
 
 
 def evaluate_checkpoint(data: str, checkpoint: str, split: str | None = None, fold: str = "test",
-                        batch_size: int = 8, threads: int | None = 2) -> EvalResult:
+                        batch_size: int = 8, threads: int | None = None) -> EvalResult:
     """Score a checkpoint on the fold of ``data`` that its training held out (see module doc)."""
     from simgrasp.data import open_reader
     from simgrasp.nets.checkpoint import load_checkpoint

@@ -81,7 +81,7 @@ def measure(detectors: dict[str, Detector], repeats: int = 50, warmup: int = 5, 
 
 def run_latency(models: list[str], input_mode: str = "rgbd", size: int = 224, repeats: int = 50,
                 variant: str | None = None, checkpoints: dict[str, str] | None = None, channels_last: bool = True,
-                compile: bool = False, threads: int | None = 2, frame_hw=(480, 640), progress: bool = False
+                compile: bool = False, threads: int | None = None, frame_hw=(480, 640), progress: bool = False
                 ) -> list[LatencyResult]:
     """Time each model's pipeline; random-init weights unless ``checkpoints[name]`` gives a file."""
     if threads:

@@ -66,7 +66,7 @@ class TrainConfig:
     width_scale: float | None = None  # None -> size / 2 (PreprocessConfig's default)
     region_frac: float | None = None  # None -> the paper's 1/4
     workers: int = 0
-    threads: int | None = 2
+    threads: int | None = None  # torch threads; None leaves torch's setting
     extra: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
