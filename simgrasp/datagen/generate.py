@@ -354,8 +354,10 @@ def run_scene(cfg: GenerateConfig, index: int, out_dir: Path) -> dict:
         "objects": [specs[n].name for n in names], "n_objects": len(names),
         "placement": place_info, "candidates": len(cands), "verified": sum(1 for tr in trials if "success" in tr),
         "succeeded": n_ok, "grasps": len(rects), "success": n_ok > 0,
-        "seed": int(seed), "timing": {k: round(v, 4) for k, v in timing.items()},
+        "seed": int(seed),
     }
+    # Only deterministic content in the scene file (timings go to the run log), so the same
+    # seed gives byte-identical files.
     scene = {"record": record, "poses": start_poses, "trials": trials}
     (prefix.with_name(sid + SCENE_SUFFIX)).write_text(json.dumps(scene))
     dest = out_dir / oid
@@ -365,7 +367,7 @@ def run_scene(cfg: GenerateConfig, index: int, out_dir: Path) -> dict:
         os.replace(f, dest / f.name)
     shutil.rmtree(tmp_root, ignore_errors=True)
     timing["write"] = time.perf_counter() - t
-    record["timing"] = {k: round(v, 4) for k, v in timing.items()}
+    record = dict(record, timing={k: round(v, 4) for k, v in timing.items()})
     record["wall_time"] = round(time.perf_counter() - t_start, 4)
     return record
 

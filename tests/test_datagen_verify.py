@@ -1,0 +1,56 @@
+"""Grasp verification in a real simulation: a good grasp holds, bad ones fail."""
+import numpy as np
+import pytest
+
+from simgrasp.datagen.rig import PlacedObject, Rig
+from simgrasp.datagen.verify import VerifyConfig, verify_grasp
+from simgrasp.objects.spec import ObjectSpec, Part
+
+
+def _box(name, hx, hy, hz, mass=0.2):
+    return ObjectSpec(name, [Part("box", size=(hx, hy, hz))], mass=mass, friction=0.8)
+
+
+@pytest.fixture(scope="module")
+def scene():
+    # a 5 x 12 x 6 cm box: graspable across x, far too long across y for the 8 cm hand
+    rig = Rig([PlacedObject("box", _box("box", 0.025, 0.06, 0.03), np.array([0.5, 0.0, 0.0301]))], sleep=True)
+    rig.settle(0.3)
+    return rig, rig.get_state()
+
+
+def test_good_grasp_holds_and_measures_the_width(scene):
+    rig, state = scene
+    r = verify_grasp(rig, state, "box", (0.5, 0.0, 0.04), 0.0, 0.07, VerifyConfig())
+    assert r.success and r.status == "success"
+    assert r.contact_width == pytest.approx(0.05, abs=0.003)  # the box's width, measured at contact
+    assert r.lift == pytest.approx(0.15, abs=0.01)
+    assert r.sim_time > 2.0  # approach, close, lift and a 1 s hold really ran
+
+
+def test_bad_grasps_fail(scene):
+    rig, state = scene
+    long_side = verify_grasp(rig, state, "box", (0.5, 0.0, 0.04), np.pi / 2, 0.08)  # 12 cm side, 8 cm hand
+    assert not long_side.success
+    beside = verify_grasp(rig, state, "box", (0.5, 0.12, 0.04), 0.0, 0.07)
+    assert not beside.success and beside.status == "miss"
+    inside = verify_grasp(rig, state, "box", (0.5, 0.0, 0.0), np.pi / 2, 0.08)  # fingers start inside the box
+    assert inside.status == "pregrasp_collision"
+
+
+def test_result_is_independent_of_earlier_trials(scene):
+    rig, state = scene
+    a = verify_grasp(rig, state, "box", (0.5, 0.01, 0.035), 0.1, 0.07)
+    q_a = rig.data.qpos.copy()
+    verify_grasp(rig, state, "box", (0.5, 0.0, 0.04), np.pi / 2, 0.08)
+    b = verify_grasp(rig, state, "box", (0.5, 0.01, 0.035), 0.1, 0.07)
+    assert a == b and np.array_equal(q_a, rig.data.qpos)
+
+
+def test_fragile_object_is_damaged_by_a_hard_squeeze():
+    # 5 cm box opened to 7 cm, mu 0.4: the servo squeezes ~1750 * (0.05 - 0.028) = 38 N > 10 N limit
+    egg = _box("egg", 0.025, 0.025, 0.025, mass=0.05)
+    rig = Rig([PlacedObject("egg", egg, np.array([0.5, 0.0, 0.0251]))], sleep=True)
+    rig.settle(0.3)
+    r = verify_grasp(rig, rig.get_state(), "egg", (0.5, 0.0, 0.03), 0.0, 0.07, fragility=10.0)
+    assert not r.success and r.status == "damage" and r.peak_force > 10.0
