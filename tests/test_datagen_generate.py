@@ -92,3 +92,27 @@ def test_refuses_household50_and_a_changed_config(one_worker, tmp_path, capsys):
     rc = main(["dataset", "generate", "--out", str(one_worker), "--scenes", str(N), "--seed", str(SEED + 1),
                "--no-progress"])
     assert rc == 2 and "different seed or configuration" in capsys.readouterr().err
+
+
+def test_labels_convert_back_to_the_verified_grasps(one_worker):
+    """The benchmark's own image -> world conversion of a label gives the grasp the physics verified."""
+    from simgrasp.grasp.rect import angle_diff, rect_to_grasp
+    from simgrasp.grasp.world import to_world
+    from simgrasp.policies.image import MIN_TCP_HEIGHT
+
+    reader = JacquardReader(one_worker)
+    checked = 0
+    for i in range(len(reader)):
+        s = reader.load(i)
+        scene = json.loads((reader.prefixes[i].parent / f"{s.sample_id}_scene.json").read_text())
+        won = [t for t in scene["trials"] if t.get("success")]
+        assert len(won) == len(s.rects)
+        for rect, t in zip(s.rects, won):
+            wg = to_world(rect_to_grasp(rect, mu=0.4), s.depth, s.camera)
+            z_min = MIN_TCP_HEIGHT  # the image policy raises grasps to the lowest safe TCP height
+            assert np.allclose(wg.position[:2], t["position"][:2], atol=1e-3)
+            assert max(wg.position[2], z_min) == pytest.approx(t["position"][2], abs=1e-3)
+            assert angle_diff(wg.yaw, t["yaw"]) < 1e-3
+            assert wg.width_open == pytest.approx(min(t["contact_width"] + 0.02, 0.08), abs=1e-3)
+            checked += 1
+    assert checked > 0

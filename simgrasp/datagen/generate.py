@@ -252,6 +252,7 @@ def run_scene(cfg: GenerateConfig, index: int, out_dir: Path) -> dict:
     from simgrasp.policies.image import DetectorPolicy
 
     t_start = time.perf_counter()
+    cpu_start = time.process_time()  # CPU s of this process (renderer threads too): what a busy machine does not inflate
     out_dir = Path(out_dir)
     sid = scene_id(index)
     group = group_of(cfg, index)
@@ -369,6 +370,7 @@ def run_scene(cfg: GenerateConfig, index: int, out_dir: Path) -> dict:
     timing["write"] = time.perf_counter() - t
     record = dict(record, timing={k: round(v, 4) for k, v in timing.items()})
     record["wall_time"] = round(time.perf_counter() - t_start, 4)
+    record["cpu_time"] = round(time.process_time() - cpu_start, 4)
     return record
 
 

@@ -1,0 +1,157 @@
+"""Dataset-generation throughput: scenes and verified grasps per minute (a script, not a timed test).
+
+Goal (issue 6): 3,000 scenes in at most 60 minutes with 2 workers, i.e. about
+2.4 s per scene per worker.  Runs ``simgrasp dataset generate`` on a fresh
+folder with the real defaults (noise on, procedural objects, piles and single
+objects) and reports the rate, the time split per phase and the label
+statistics.  ``--check-sleep K`` also replays K verified candidates without
+MuJoCo's island sleeping (which the generator's rig uses for speed) and
+reports how many outcomes agree.
+
+    python benchmarks/bench_datagen.py                      # 40 scenes, 2 workers
+    python benchmarks/bench_datagen.py --scenes 20 --workers 1 --check-sleep 40
+    python benchmarks/bench_datagen.py --json out.json
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+
+def run_generate(out: Path, scenes: int, workers: int, seed: int) -> tuple[float, dict, list[dict]]:
+    shutil.rmtree(out, ignore_errors=True)
+    env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    argv = [sys.executable, "-m", "simgrasp.cli", "dataset", "generate", "--out", str(out), "--scenes", str(scenes),
+            "--seed", str(seed), "--workers", str(workers), "--no-progress"]
+    t0 = time.perf_counter()
+    proc = subprocess.run(argv, env=env, capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    if proc.returncode != 0:
+        raise SystemExit(f"generate failed:\n{proc.stderr[-3000:]}")
+    manifest = json.loads((out / "manifest.json").read_text())
+    log = [json.loads(x) for x in (out / "scenes.jsonl").read_text().splitlines() if x.strip()]
+    return wall, manifest, log
+
+
+def check_sleep(out: Path, k: int, seed: int) -> dict:
+    """Replay up to k verified trials without island sleeping; count agreeing outcomes."""
+    import numpy as np
+
+    from simgrasp.datagen.generate import GenerateConfig, group_objects
+    from simgrasp.datagen.rig import PlacedObject, Rig
+    from simgrasp.datagen.verify import verify_grasp
+
+    cfg = GenerateConfig(seed=seed)
+    agree = total = 0
+    t_sleep = t_awake = 0.0
+    disagreements = []
+    for scene_file in sorted(out.rglob("*_scene.json")):
+        if total >= k:
+            break
+        sc = json.loads(scene_file.read_text())
+        rec = sc["record"]
+        specs = {o.name: o for o in group_objects(cfg, rec["group"])}
+        names = list(sc["poses"])
+        trials = [t for t in sc["trials"] if "success" in t and "position" in t][: max(0, k - total)]
+        if not trials:
+            continue
+        rigs = {}
+        for sleep in (True, False):
+            rig = Rig([PlacedObject(n, specs[n], np.array(p), np.array(q)) for n, (p, q) in sc["poses"].items()],
+                      sleep=sleep)
+            rig.settle(max_time=cfg.rig_settle_time)
+            rigs[sleep] = (rig, rig.get_state())
+        for t in trials:
+            res = {}
+            for sleep, (rig, st) in rigs.items():
+                t0 = time.perf_counter()
+                res[sleep] = verify_grasp(rig, st, t["target"], t["position"], t["yaw"], t["width_open"], cfg.verify,
+                                          fragility=specs[t["target"]].fragility)
+                dt = time.perf_counter() - t0
+                if sleep:
+                    t_sleep += dt
+                else:
+                    t_awake += dt
+            total += 1
+            same = res[True].success == res[False].success
+            agree += same
+            if not same:
+                disagreements.append({"scene": rec["scene"], "n_objects": len(names), "sleep": res[True].status,
+                                      "awake": res[False].status})
+    return {"trials": total, "agree": agree, "agreement": round(agree / total, 4) if total else None,
+            "ms_per_trial_sleep": round(1000 * t_sleep / max(total, 1), 1),
+            "ms_per_trial_awake": round(1000 * t_awake / max(total, 1), 1), "disagreements": disagreements[:10]}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scenes", type=int, default=40)
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--seed", type=int, default=12345, help="a seed no real dataset uses")
+    ap.add_argument("--out", default=None, help="keep the generated data here (default: a temp folder)")
+    ap.add_argument("--check-sleep", type=int, default=0, metavar="K")
+    ap.add_argument("--json", default=None, help="also write the report as JSON")
+    args = ap.parse_args()
+
+    tmp = None
+    if args.out:
+        out = Path(args.out)
+    else:
+        tmp = tempfile.TemporaryDirectory(prefix="bench_datagen_")
+        out = Path(tmp.name) / "ds"
+    wall, man, log = run_generate(out, args.scenes, args.workers, args.seed)
+    tot = man["totals"]
+    phases: dict[str, float] = {}
+    for r in log:
+        for k, v in r.get("timing", {}).items():
+            phases[k] = phases.get(k, 0.0) + v
+    scene_wall = sum(r.get("wall_time", 0.0) for r in log)
+    singles = [r for r in log if r.get("n_objects") == 1]
+    piles = [r for r in log if r.get("n_objects", 0) > 1]
+
+    def mean(rs, key):
+        return round(sum(r[key] for r in rs) / len(rs), 3) if rs else None
+
+    report = {
+        "machine": f"{platform.node()} {os.cpu_count()} cpus, load average {os.getloadavg()[0]:.2f} at the end",
+        "command": f"simgrasp dataset generate --scenes {args.scenes} --workers {args.workers} --seed {args.seed}",
+        "wall_s": round(wall, 1),
+        "scenes_per_min": round(60 * args.scenes / wall, 1),
+        "verified_candidates_per_min": round(60 * tot["candidates_verified"] / wall, 1),
+        "grasps_per_min": round(60 * tot["grasps"] / wall, 1),
+        "projected_min_for_3000_scenes": round(3000 * wall / args.scenes / 60, 1),
+        "s_per_scene_per_worker": round(scene_wall / max(len(log), 1), 3),
+        # CPU time of the scene function (the main thread; the renderer's own threads are not in it)
+        "cpu_s_per_scene": round(sum(r.get("cpu_time", 0.0) for r in log) / max(len(log), 1), 3),
+        "phase_s_per_scene": {k: round(v / max(len(log), 1), 3) for k, v in sorted(phases.items())},
+        "candidate_success_rate": tot["candidate_success_rate"],
+        "grasps_per_scene": round(tot["grasps"] / max(tot["scenes_done"], 1), 2),
+        "scenes_without_grasp": tot["scenes_without_grasp"],
+        "single": {"scenes": len(singles), "s_per_scene": mean(singles, "wall_time"), "grasps": mean(singles, "grasps"),
+                   "verified": mean(singles, "verified")},
+        "pile": {"scenes": len(piles), "s_per_scene": mean(piles, "wall_time"), "grasps": mean(piles, "grasps"),
+                 "verified": mean(piles, "verified"), "objects": mean(piles, "n_objects")},
+        "note": "includes worker start-up (imports) once per worker; the machine may be shared",
+    }
+    if args.check_sleep:
+        report["sleep_check"] = check_sleep(out, args.check_sleep, args.seed)
+    print(json.dumps(report, indent=1))
+    if args.json:
+        Path(args.json).write_text(json.dumps(report, indent=1))
+    if tmp is not None:
+        tmp.cleanup()
+
+
+if __name__ == "__main__":
+    main()
