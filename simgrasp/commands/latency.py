@@ -26,6 +26,7 @@ def register(sub) -> None:
     p.add_argument("--threads", type=int, default=2, help="torch threads (default 2: this machine's cores)")
     p.add_argument("--frame", default="640x480", help="source frame WxH (default 640x480)")
     p.add_argument("--no-channels-last", action="store_true", help="keep the default NCHW memory layout")
+    p.add_argument("--no-fold-bn", action="store_true", help="keep batch norms as separate layers")
     p.add_argument("--compile", action="store_true", help="torch.compile each network first (slow start)")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     p.set_defaults(func=run)
@@ -52,14 +53,17 @@ def run(args: argparse.Namespace) -> int:
             raise SimgraspError(f"--checkpoint must be MODEL=FILE with MODEL in {', '.join(MODELS)}, got {item!r}")
         ckpts[name] = path
     res = run_latency(models, args.input, args.size, args.repeats, args.variant, ckpts,
-                      channels_last=not args.no_channels_last, compile=args.compile, threads=args.threads,
+                      channels_last=not args.no_channels_last, fold_bn=not args.no_fold_bn, compile=args.compile, threads=args.threads,
                       frame_hw=(h, w), progress=not args.json)
     if args.json:
         print(json.dumps({"threads": args.threads, "cpus": os.cpu_count(), "frame": [w, h],
-                          "channels_last": not args.no_channels_last, "compile": args.compile,
+                          "channels_last": not args.no_channels_last, "fold_bn": not args.no_fold_bn,
+                          "compile": args.compile,
                           "results": [r.to_dict() for r in res]}, indent=2))
     else:
-        print(f"pipeline latency, {args.threads} threads, {w}x{h} frame -> {args.size} px, "
-              f"{args.repeats} calls each (shared machine: expect noise)")
+        opts = [o for o, on in (("channels-last", not args.no_channels_last), ("BN folded", not args.no_fold_bn),
+                                ("torch.compile", args.compile)) if on]
+        print(f"pipeline latency, {args.threads} threads, {w}x{h} frame -> {args.size} px, {args.repeats} calls "
+              f"each, {', '.join(opts) or 'plain eager'} (shared machine: expect noise)")
         print(format_table(res))
     return 0

@@ -81,7 +81,7 @@ def measure(detectors: dict[str, Detector], repeats: int = 50, warmup: int = 5, 
 
 def run_latency(models: list[str], input_mode: str = "rgbd", size: int = 224, repeats: int = 50,
                 variant: str | None = None, checkpoints: dict[str, str] | None = None, channels_last: bool = True,
-                compile: bool = False, threads: int | None = None, frame_hw=(480, 640), progress: bool = False
+                fold_bn: bool = True, compile: bool = False, threads: int | None = None, frame_hw=(480, 640), progress: bool = False
                 ) -> list[LatencyResult]:
     """Time each model's pipeline; random-init weights unless ``checkpoints[name]`` gives a file."""
     if threads:
@@ -89,7 +89,7 @@ def run_latency(models: list[str], input_mode: str = "rgbd", size: int = 224, re
     checkpoints = checkpoints or {}
     dets: dict[str, Detector] = {}
     for name in models:
-        kw = dict(channels_last=channels_last, compile=compile)
+        kw = dict(channels_last=channels_last, fold_bn=fold_bn, compile=compile)
         if name in checkpoints:
             dets[name] = Detector.from_checkpoint(checkpoints[name], **kw)
         else:
