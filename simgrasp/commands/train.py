@@ -28,8 +28,10 @@ def register(sub) -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--split", default="image", choices=["image", "object"], help="image- or object-wise split")
     p.add_argument("--fractions", default="0.8,0.1,0.1", help="train,val,test shares (default 0.8,0.1,0.1)")
-    p.add_argument("--depth", default="perfect", choices=["perfect", "stereo"],
-                   help="which depth of a Jacquard-format set (default perfect)")
+    p.add_argument("--depth", default=None, help="which depth: Jacquard format perfect|stereo (default "
+                   "perfect), Cornell auto|tiff|pcd (default auto)")
+    p.add_argument("--object-map", default=None, help="Cornell only: file of '<image number> <object id>' "
+                   "lines, for object-wise splits")
     p.add_argument("--width-scale", type=float, default=None, help="opening width (network px) mapped to 1.0 "
                    "in the width map (default size/2)")
     p.add_argument("--q-loss", default="smooth_l1", choices=["smooth_l1", "bce"])
@@ -64,7 +66,7 @@ def run(args: argparse.Namespace) -> int:
     cfg = TrainConfig(data=args.data, out=args.out, model=args.model, input_mode=args.input, variant=args.variant,
                       size=args.size, epochs=args.epochs, batch_size=args.batch_size, lr=args.lr,
                       lr_step=args.lr_step, seed=args.seed, split=args.split, fractions=fractions,
-                      augment=not args.no_augment, q_loss=args.q_loss, depth=args.depth,
+                      augment=not args.no_augment, q_loss=args.q_loss, depth=args.depth, object_map=args.object_map,
                       width_scale=args.width_scale, workers=args.workers, threads=args.threads)
     command = _command_line(args)
     res = train(cfg, resume=args.resume, progress=not args.quiet, command=command)

@@ -86,10 +86,9 @@ def top_grasp(maps: dict[str, np.ndarray], b: int, width_scale: float, decode_kw
 def evaluate_checkpoint(data: str, checkpoint: str, split: str | None = None, fold: str = "test",
                         batch_size: int = 8, threads: int | None = None) -> EvalResult:
     """Score a checkpoint on the fold of ``data`` that its training held out (see module doc)."""
-    from simgrasp.data import open_reader
     from simgrasp.nets.checkpoint import load_checkpoint
     from simgrasp.nets.detector import Detector
-    from simgrasp.nets.train import dataset_split
+    from simgrasp.nets.train import dataset_split, open_dataset
 
     if threads:
         torch.set_num_threads(int(threads))
@@ -102,7 +101,7 @@ def evaluate_checkpoint(data: str, checkpoint: str, split: str | None = None, fo
             f"{checkpoint} was trained on an {sp['mode']}-wise split; its {split}-wise {fold} fold would overlap "
             f"its training data (train another model with --split {split})"
         )
-    reader = open_reader(data, **({"depth": sp["depth"]} if sp.get("depth") else {}))
+    reader = open_dataset(data, sp.get("depth"), sp.get("object_map"))
     folds = dataset_split(reader, sp["mode"], sp["fractions"], sp["seed"])
     ids = [reader.sample_ids[i] for i in folds[fold]]
     stored = sp.get(f"{fold}_ids")

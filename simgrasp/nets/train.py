@@ -62,7 +62,8 @@ class TrainConfig:
     fractions: tuple[float, float, float] = (0.8, 0.1, 0.1)
     augment: bool = True
     q_loss: str = "smooth_l1"
-    depth: str = "perfect"  # Jacquard-format depth file: perfect | stereo
+    depth: str | None = None  # reader's depth: Jacquard perfect|stereo, Cornell auto|tiff|pcd; None: its default
+    object_map: str | None = None  # Cornell only: image -> object file for object-wise splits
     width_scale: float | None = None  # None -> size / 2 (PreprocessConfig's default)
     region_frac: float | None = None  # None -> the paper's 1/4
     workers: int = 0
@@ -89,6 +90,17 @@ class TrainConfig:
     def from_dict(cls, d: dict) -> "TrainConfig":
         known = {f.name for f in fields(cls)}
         return cls(**{k: v for k, v in d.items() if k in known})
+
+
+def open_dataset(data: str, depth: str | None = None, object_map: str | None = None):
+    """The reader of a dataset folder with the given reader options (shared by training and evaluation)."""
+    from simgrasp.data import open_reader
+
+    kw = {k: v for k, v in (("depth", depth), ("object_map", object_map)) if v is not None}
+    try:
+        return open_reader(data, **kw)
+    except TypeError:  # an option the detected format does not take
+        raise SimgraspError(f"{data}: this dataset format does not take the options {sorted(kw)}") from None
 
 
 def dataset_split(reader, mode: str, fractions, seed: int) -> dict[str, np.ndarray]:
@@ -140,7 +152,6 @@ class TrainResult:
 
 def train(cfg: TrainConfig, resume: bool = False, progress: bool = True, command: str | None = None) -> TrainResult:
     """Train (or resume) a run into ``cfg.out``; returns the run folder and its log."""
-    from simgrasp.data import open_reader
     from simgrasp.data.dataset import GraspDataset
     from simgrasp.data.preprocess import PreprocessConfig
     from simgrasp.nets.evaluate import evaluate_net
@@ -154,7 +165,7 @@ def train(cfg: TrainConfig, resume: bool = False, progress: bool = True, command
     if resume and not last.exists():
         raise SimgraspError(f"--resume: no {last} to resume from")
 
-    reader = open_reader(cfg.data, depth=cfg.depth)
+    reader = open_dataset(cfg.data, cfg.depth, cfg.object_map)
     folds = dataset_split(reader, cfg.split, cfg.fractions, cfg.seed)
     pre_kw = {"mode": cfg.input_mode, "output_size": cfg.size, "width_scale": cfg.width_scale}
     if cfg.region_frac is not None:
@@ -199,6 +210,7 @@ def train(cfg: TrainConfig, resume: bool = False, progress: bool = True, command
         "dataset_manifest": _dataset_manifest(Path(cfg.data)),
         "n_samples": len(reader),
         "split": {"mode": cfg.split, "fractions": list(cfg.fractions), "seed": cfg.seed, "depth": cfg.depth,
+                  "object_map": cfg.object_map,
                   "counts": {k: len(v) for k, v in folds.items()},
                   "test_ids": [reader.sample_ids[i] for i in folds["test"]]},
         "seed": cfg.seed,
