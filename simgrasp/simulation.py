@@ -43,7 +43,7 @@ from simgrasp import gripper as grip
 from simgrasp.camera import CameraModel
 from simgrasp.grasp.grasp import WorldGrasp
 from simgrasp.motion import move_steps, path_trajectory, plan_grasp
-from simgrasp.objects.mjcf import object_vertices
+from simgrasp.objects.mjcf import part_vertices
 from simgrasp.objects.spec import ObjectSpec
 from simgrasp.observation import Observation
 from simgrasp.outcome import Outcome
@@ -130,7 +130,8 @@ class Cell:
         jid = [m.joint(f"{n}/free").id for n in self._names]
         self._qadr = np.array([m.jnt_qposadr[j] for j in jid], int)
         self._dadr = np.array([m.jnt_dofadr[j] for j in jid], int)
-        self._local_vertices = [object_vertices(o) for o in self.specs]
+        self._local_parts = [[part_vertices(p) for p in o.parts] for o in self.specs]
+        self._local_vertices = [np.concatenate(parts) for parts in self._local_parts]
         self._fragility = np.array([np.inf if o.fragility is None else float(o.fragility) for o in self.specs])
         self._any_fragile = bool(np.isfinite(self._fragility).any())
 
@@ -256,6 +257,17 @@ class Cell:
         b = self._body[i]
         R = self.data.xmat[b].reshape(3, 3)
         return self._local_vertices[i] @ R.T + self.data.xpos[b]
+
+    def object_parts_world(self, name: str) -> list[np.ndarray]:
+        """Surface points of each convex collision part (list of (N_i, 3)) in the world frame."""
+        i = self._idx(name)
+        b = self._body[i]
+        R, p = self.data.xmat[b].reshape(3, 3), self.data.xpos[b]
+        return [v @ R.T + p for v in self._local_parts[i]]
+
+    def object_com(self, name: str) -> np.ndarray:
+        """World position (3,) of the object's centre of mass."""
+        return self.data.xipos[self._body[self._idx(name)]].copy()
 
     def resting_height(self, name: str, quat: Sequence[float] = (1.0, 0.0, 0.0, 0.0)) -> float:
         """Body-frame z that puts the object's lowest point on the table for orientation ``quat``."""
