@@ -180,6 +180,8 @@ def train(cfg: TrainConfig, resume: bool = False, progress: bool = True, command
     opt = torch.optim.Adam(net.parameters(), lr=cfg.lr)
     sched = torch.optim.lr_scheduler.StepLR(opt, step_size=cfg.lr_step, gamma=cfg.lr_gamma)
     start, best_acc, best_loss, log, wall = 0, -1.0, float("inf"), [], 0.0
+    command = command or " ".join(sys.argv)
+    resumed_with: list[str] = []
     if resume:
         ck = load_checkpoint(last)
         prev = TrainConfig.from_dict(ck.provenance.get("train_config", {}))
@@ -196,6 +198,8 @@ def train(cfg: TrainConfig, resume: bool = False, progress: bool = True, command
         sched.load_state_dict(tr["scheduler"])
         start, best_acc, best_loss = int(tr["epoch"]), float(tr["best_acc"]), float(tr["best_loss"])
         wall = float(ck.provenance.get("wall_seconds", 0.0))
+        resumed_with = list(ck.provenance.get("resumed_with", [])) + [command]
+        command = ck.provenance.get("command", command)  # the command that started the run
         log = _read_log(out / "log.csv")[:start]
         if start >= cfg.epochs:
             raise SimgraspError(f"--resume: {out} has already trained {start} of {cfg.epochs} epochs "
@@ -205,7 +209,8 @@ def train(cfg: TrainConfig, resume: bool = False, progress: bool = True, command
 
     provenance = {
         "train_config": cfg.to_dict(),
-        "command": command or " ".join(sys.argv),
+        "command": command,
+        "resumed_with": resumed_with,
         "dataset": str(Path(cfg.data).resolve()),
         "dataset_manifest": _dataset_manifest(Path(cfg.data)),
         "n_samples": len(reader),
