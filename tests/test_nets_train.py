@@ -15,26 +15,29 @@ from simgrasp.data.sample import Sample
 from simgrasp.data.writer import write_sample
 from simgrasp.errors import SimgraspError
 from simgrasp.grasp.rect import params_to_rects
+from simgrasp.grasp.metric import max_iou
 from simgrasp.nets.checkpoint import load_checkpoint
+from simgrasp.nets.detector import Detector
 from simgrasp.nets.evaluate import evaluate_checkpoint, evaluate_net
 from simgrasp.nets.registry import build_model
 from simgrasp.nets.train import TrainConfig, dataset_split, train
 
 torch.set_num_threads(1)
-SIZE = 64
+SIZE = 64  # network input; the source frames are H x W = 80 x 96, so preprocessing crops and scales
+H, W = 80, 96
 
 
 def write_fixture(root, n=40, n_objects=10, seed=0):
     """Top-down RGB-D images of one box or ellipse on a table, labelled with grasps across its short axis."""
     rng = np.random.default_rng(seed)
     for i in range(n):
-        depth = np.full((SIZE, SIZE), 0.70, np.float32)
-        rgb = np.full((SIZE, SIZE, 3), 90, np.uint8)
-        L, W = rng.uniform(0.35, 0.55) * SIZE, rng.uniform(0.12, 0.2) * SIZE
-        cx, cy = rng.uniform(0.35, 0.65, size=2) * SIZE
+        depth = np.full((H, W), 0.70, np.float32)
+        rgb = np.full((H, W, 3), 90, np.uint8)
+        length, width = rng.uniform(0.35, 0.55) * H, rng.uniform(0.12, 0.2) * H
+        cx, cy = W / 2 + rng.uniform(-0.15, 0.15) * H, H / 2 + rng.uniform(-0.15, 0.15) * H
         phi = rng.uniform(-np.pi / 2, np.pi / 2)  # the short axis: the jaws open along (cos phi, -sin phi)
-        box = ((cx, cy), (W, L), -np.degrees(phi))
-        mask = np.zeros((SIZE, SIZE), np.uint8)
+        box = ((cx, cy), (width, length), -np.degrees(phi))
+        mask = np.zeros((H, W), np.uint8)
         if i % 2:
             cv2.ellipse(mask, box, 1, -1)
         else:
@@ -42,9 +45,9 @@ def write_fixture(root, n=40, n_objects=10, seed=0):
         m = mask > 0
         depth[m] = 0.70 - rng.uniform(0.03, 0.06)
         rgb[m] = rng.integers(140, 255, size=3)
-        t = np.linspace(-0.3, 0.3, 5) * L  # grasp centres along the long axis (sin phi, cos phi)
-        rects = params_to_rects(cx + t * np.sin(phi), cy + t * np.cos(phi), np.full(5, phi), np.full(5, 1.4 * W),
-                                np.full(5, 0.12 * SIZE))
+        t = np.linspace(-0.3, 0.3, 5) * length  # grasp centres along the long axis (sin phi, cos phi)
+        rects = params_to_rects(cx + t * np.sin(phi), cy + t * np.cos(phi), np.full(5, phi),
+                                np.full(5, 1.4 * width), np.full(5, 0.12 * H))
         write_sample(root, Sample(rgb=rgb, depth=depth, rects=rects, object_id=f"obj{i % n_objects:02d}",
                                   sample_id=f"s{i:03d}"))
 
@@ -82,6 +85,14 @@ def test_loss_falls_and_trained_beats_untrained(data, run, capsys):
     assert trained.n_images == untrained.n_images == 8
     assert trained.accuracy[0.25] > untrained.accuracy[0.25]
     assert np.mean(trained.best_iou) > np.mean(untrained.best_iou) + 0.1
+    # the Detector (the benchmark's call) finds the same grasps, in source pixels
+    det = Detector.from_checkpoint(run / "best.pt")
+    src_iou = []
+    for j in test:
+        s = reader.load(int(j))
+        (g,) = det(s.rgb, s.depth, n=1)
+        src_iou.append(max_iou(g, s.rects))
+    assert np.allclose(src_iou, trained.best_iou, atol=1e-3)
     # the CLI prints the same numbers (JSON) and a table-3 layout
     assert main(["eval", "--data", str(data), "--checkpoint", str(run / "best.pt"), "--json", "--threads", "1"]) == 0
     out = json.loads(capsys.readouterr().out)
