@@ -94,6 +94,65 @@ def check_sleep(out: Path, k: int, seed: int) -> dict:
             "ms_per_trial_awake": round(1000 * t_awake / max(total, 1), 1), "disagreements": disagreements[:10]}
 
 
+def check_cell(out: Path, k: int, seed: int) -> dict:
+    """Execute up to k candidates (labelled ones and rejected ones) with the benchmark's arm cell.
+
+    Each one starts from the scene's poses, goes through the benchmark's own
+    image -> world conversion of its pixel grasp and :meth:`Cell.execute`
+    with the arm: how often does the arm agree with the free-floating hand?
+    """
+    import numpy as np
+
+    from simgrasp.data.jacquard import JacquardReader
+    from simgrasp.datagen.generate import GenerateConfig, group_objects
+    from simgrasp.grasp.grasp import Grasp
+    from simgrasp.grasp.rect import rect_to_grasp
+    from simgrasp.policies.base import apply_width
+    from simgrasp.policies.image import DetectorPolicy
+    from simgrasp.simulation import Cell
+
+    cfg = GenerateConfig(seed=seed)
+    reader = JacquardReader(out)
+    pos = {"n": 0, "arm_ok": 0}
+    neg = {"n": 0, "arm_ok": 0}
+    statuses: dict[str, int] = {}
+    cells: dict[int, Cell] = {}
+    for i in range(len(reader)):
+        if pos["n"] + neg["n"] >= k:
+            break
+        sample = reader.load(i)
+        sc = json.loads((reader.prefixes[i].parent / f"{sample.sample_id}_scene.json").read_text())
+        group = sc["record"]["group"]
+        cell = cells.get(group) or cells.setdefault(group, Cell(group_objects(cfg, group)))
+        poses = {n: (np.array(p), np.array(q)) for n, (p, q) in sc["poses"].items()}
+        won = [t for t in sc["trials"] if t.get("success")]
+        lost = [t for t in sc["trials"] if "success" in t and not t["success"] and "pixel" in t]
+        jobs = [(True, t, r) for t, r in zip(won, sample.rects)][:3] + [(False, t, None) for t in lost][:2]
+        for label, t, rect in jobs:
+            cell.reset(poses)
+            cell.settle(max_time=0.5)
+            obs = cell.observe()
+            if rect is not None:  # a label, exactly as a detector would return it
+                g = rect_to_grasp(rect, mu=cfg.verify.mu)
+                wg = DetectorPolicy(lambda *_: [g], "check", mu=cfg.verify.mu).propose(obs, cell)[0]
+            else:  # a rejected candidate: its pixel through the same conversion, its yaw and opening
+                g = Grasp(x=t["pixel"][0], y=t["pixel"][1], angle=0.0, width_open=1.0, width_close=1.0)
+                wg = DetectorPolicy(lambda *_: [g], "check", mu=cfg.verify.mu).propose(obs, cell)[0]
+                wg.yaw, wg.width_open = t["yaw"], t["width_open"]
+            wg = apply_width(wg, "adaptive", cfg.verify.mu)
+            o = cell.execute(wg, target=t["target"])
+            bucket = pos if label else neg
+            bucket["n"] += 1
+            bucket["arm_ok"] += bool(o.success)
+            key = ("label" if label else "rejected") + ":" + o.status
+            statuses[key] = statuses.get(key, 0) + 1
+    for c in cells.values():
+        c.close()
+    return {"labelled": pos, "rejected": neg, "statuses": statuses,
+            "label_agreement": round(pos["arm_ok"] / pos["n"], 3) if pos["n"] else None,
+            "rejected_agreement": round(1 - neg["arm_ok"] / neg["n"], 3) if neg["n"] else None}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenes", type=int, default=40)
@@ -101,6 +160,9 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=12345, help="a seed no real dataset uses")
     ap.add_argument("--out", default=None, help="keep the generated data here (default: a temp folder)")
     ap.add_argument("--check-sleep", type=int, default=0, metavar="K")
+    ap.add_argument("--check-cell", type=int, default=0, metavar="K",
+                    help="execute K candidates with the benchmark's arm cell and compare outcomes")
+    ap.add_argument("--checks-only", action="store_true", help="run only the checks on an existing --out dataset")
     ap.add_argument("--json", default=None, help="also write the report as JSON")
     args = ap.parse_args()
 
@@ -110,6 +172,17 @@ def main() -> None:
     else:
         tmp = tempfile.TemporaryDirectory(prefix="bench_datagen_")
         out = Path(tmp.name) / "ds"
+    if args.checks_only:
+        if not args.out:
+            raise SystemExit("--checks-only needs --out DIR of an existing dataset")
+        man = json.loads((out / "manifest.json").read_text())
+        report = {"dataset": str(out)}
+        if args.check_sleep:
+            report["sleep_check"] = check_sleep(out, args.check_sleep, man["seed"])
+        if args.check_cell:
+            report["cell_check"] = check_cell(out, args.check_cell, man["seed"])
+        print(json.dumps(report, indent=1))
+        return
     wall, man, log = run_generate(out, args.scenes, args.workers, args.seed)
     tot = man["totals"]
     phases: dict[str, float] = {}
@@ -146,6 +219,8 @@ def main() -> None:
     }
     if args.check_sleep:
         report["sleep_check"] = check_sleep(out, args.check_sleep, args.seed)
+    if args.check_cell:
+        report["cell_check"] = check_cell(out, args.check_cell, args.seed)
     print(json.dumps(report, indent=1))
     if args.json:
         Path(args.json).write_text(json.dumps(report, indent=1))

@@ -61,9 +61,9 @@ class CandidateConfig:
 
     samples: int = 600             # surface points per object
     per_object: int = 12           # candidates kept per object
-    max_normal_tilt_deg: float = 25.0
+    max_normal_tilt_deg: float = 35.0
     yaw_jitter_deg: float = 12.0
-    cone_deg: float = 20.0
+    cone_deg: float = 35.0  # the pads (friction 1, priority) give a 45 deg cone: propose up to 35, let the physics decide
     min_width: float = 0.004       # m, contact-to-contact
     max_opening: float = MAX_WIDTH
     clearance: float = OracleConfig.clearance          # m per side, open jaw to object
@@ -72,8 +72,8 @@ class CandidateConfig:
     finger_thickness: float = 0.021
     tip_below_tcp: float = 0.009
     jaw: float = 0.017
-    table_margin: float = 0.002    # m, fingertips at least this far above the table
-    min_depth_below_top: float = 0.004  # m, contact at least this far below the object's top
+    table_margin: float = 0.001    # m, sampled contacts at least this far above the table
+    min_depth_below_top: float = 0.002  # m, and this far below the object's top
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -225,7 +225,8 @@ def sample_candidates(
     ok &= (np.einsum("ij,ij->i", -n_first, d) >= cos_cone) & (np.einsum("ij,ij->i", n_last, d) >= cos_cone)
     z = pts[:, 2]
     top = max(h.points[:, 2].max() for h in hulls)
-    ok &= (z - cfg.tip_below_tcp >= table_z + cfg.table_margin) & (z <= top - cfg.min_depth_below_top)
+    # Any height the fingers can reach; the generator re-checks at the height the TCP will really take.
+    ok &= (z >= table_z + cfg.table_margin) & (z <= top - cfg.min_depth_below_top)
     if not ok.any():
         return []
     p1 = pts[ok]
@@ -240,7 +241,7 @@ def sample_candidates(
     perp = np.c_[-d[:, 1], d[:, 0]]
     free = np.ones(len(p1), bool)
     all_hulls = hulls + others
-    z_tips = z - cfg.tip_below_tcp
+    z_tips = np.maximum(z - cfg.tip_below_tcp, table_z)
     for side in (-1.0, 1.0):
         for along in (0.5, 1.0):  # the pad face region and the finger's outer half
             r = half_open + along * cfg.finger_thickness
@@ -264,22 +265,35 @@ def sample_candidates(
     return out
 
 
-def contacts_at(hulls: list[Hull], position, yaw: float, cfg: CandidateConfig | None = None) -> float | None:
-    """Opening (m) the jaws need around ``position`` along ``yaw`` at that height, None if it misses / cannot fit.
+def contacts_at(hulls: list[Hull], position, yaw: float, cfg: CandidateConfig | None = None,
+                table_z: float = 0.0, levels: int = 6) -> float | None:
+    """Opening (m) the jaws need to come down around ``position`` along ``yaw``; None if nothing is between them.
 
-    Symmetric about the TCP: twice the farther contact's distance from the
-    centre, so neither jaw lands on the object when it comes down.
+    The fingers close on whatever lies between them from their tips
+    (``tip_below_tcp`` under the TCP) up to the object's top, so the object's
+    extent along the closing line is probed at ``levels`` heights over that
+    span.  The opening is symmetric about the TCP: twice the farthest
+    contact's distance from the centre, so neither jaw lands on the object.
+    None also when that does not fit the hand.
     """
     cfg = cfg or CandidateConfig()
     p = np.asarray(position, float)
-    d = np.array([np.cos(yaw), np.sin(yaw), 0.0])
-    t_first, _, t_last, _ = ray_union(hulls, (p - _RAY_REACH * d)[None], d[None])
-    if not np.isfinite(t_first[0]):
+    top = max(float(h.points[:, 2].max()) for h in hulls)
+    lo = max(p[2] - cfg.tip_below_tcp, table_z) + 5e-4
+    hi = top - 5e-4
+    if hi < lo:
         return None
-    need = 2.0 * max(abs(t_first[0] - _RAY_REACH), abs(t_last[0] - _RAY_REACH))
+    zs = np.linspace(lo, hi, levels)
+    d = np.array([np.cos(yaw), np.sin(yaw), 0.0])
+    o = np.c_[np.tile(p[:2] - _RAY_REACH * d[:2], (levels, 1)), zs]
+    t_first, _, t_last, _ = ray_union(hulls, o, np.tile(d, (levels, 1)))
+    hit = np.isfinite(t_first)
+    if not hit.any():
+        return None
+    need = 2.0 * float(np.max(np.maximum(np.abs(t_first[hit] - _RAY_REACH), np.abs(t_last[hit] - _RAY_REACH))))
     if need + 2 * cfg.min_clearance > cfg.max_opening:
         return None
-    return float(need)
+    return need
 
 
 def _spread(xy: np.ndarray, yaw: np.ndarray, k: int, rng: np.random.Generator) -> np.ndarray:

@@ -87,12 +87,14 @@ class GenerateConfig:
     def to_dict(self) -> dict:
         d = asdict(self)
         d["generator_version"] = GENERATOR_VERSION
+        d["benchmark"] = benchmark_constants()
         return d
 
     @classmethod
     def from_dict(cls, d: dict) -> "GenerateConfig":
         d = dict(d)
         d.pop("generator_version", None)
+        d.pop("benchmark", None)
         sub = {"depth_noise": DepthNoise, "candidates": CandidateConfig, "verify": VerifyConfig}
         kw = {}
         for k, v in d.items():
@@ -101,6 +103,18 @@ class GenerateConfig:
             elif k in cls.__dataclass_fields__:
                 kw[k] = v
         return cls(**kw)
+
+
+def benchmark_constants() -> dict:
+    """The benchmark's numbers the labels depend on (recorded: a resume must see the same ones)."""
+    import inspect
+
+    from simgrasp import gripper
+    from simgrasp.grasp.world import to_world
+    from simgrasp.policies.image import MIN_TCP_HEIGHT
+
+    return {"min_tcp_height": MIN_TCP_HEIGHT, "depth_offset": inspect.signature(to_world).parameters["depth_offset"].default,
+            "gripper_kp": gripper.KP, "gripper_force_limit": gripper.FORCE_LIMIT, "max_width": gripper.MAX_WIDTH}
 
 
 # ----------------------------------------------------------------------------- scene plan
@@ -311,7 +325,7 @@ def run_scene(cfg: GenerateConfig, index: int, out_dir: Path) -> dict:
             trials.append(trial)
             continue
         # The opening the object needs where the TCP will actually be.
-        hit = contacts_at(hulls[c.target], wg.position, wg.yaw, cc)
+        hit = contacts_at(hulls[c.target], wg.position, wg.yaw, cc, table_z=workspace.table_z)
         if hit is None:
             trial.update(status="no_contact_at_height", z=round(float(wg.position[2]), 4))
             trials.append(trial)
