@@ -12,14 +12,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from simgrasp.errors import SimgraspError
 from simgrasp.grasp.grasp import WorldGrasp
 from simgrasp.objects.spec import ObjectSpec
 from simgrasp.observation import Observation
 from simgrasp.outcome import Outcome
-
-POLICIES = ("oracle",)
-
 
 @dataclass
 class TrialResult:
@@ -46,23 +42,25 @@ def random_upright_pose(cell, name: str, rng: np.random.Generator, margin: float
     return np.array([x, y, cell.resting_height(name, quat) + 0.001]), quat
 
 
-def plan(cell, policy: str, target: str, mu: float) -> WorldGrasp | None:
-    """The policy's best grasp on ``target`` (only the oracle is built in here)."""
-    if policy != "oracle":
-        raise SimgraspError(f"unknown policy {policy!r}: choose one of {', '.join(POLICIES)}")
-    from simgrasp.policies.oracle import OracleConfig, oracle_grasps
+def make_policy(policy, mu: float = 0.4, checkpoint: str | None = None):
+    """A :class:`~simgrasp.policies.base.Policy` from a name (the bench's registry: oracle, networks,
+    module:function) or the policy itself; SimgraspError for an unknown name."""
+    if not isinstance(policy, str):
+        return policy
+    from simgrasp.policies.registry import build_policy, resolve_policy
 
-    found = oracle_grasps(cell, target, OracleConfig(mu=mu))
-    return found[0][1] if found else None
+    return build_policy(resolve_policy(policy, checkpoint), mu=mu)
 
 
-def run_trial(obj: ObjectSpec, seed: int, policy: str = "oracle", mu: float = 0.4, cell=None) -> TrialResult:
-    """Reset, place ``obj`` at the seeded pose, settle, render, plan and execute one grasp."""
+def run_trial(obj: ObjectSpec, seed: int, policy="oracle", mu: float = 0.4, cell=None) -> TrialResult:
+    """Reset, place ``obj`` at the seeded pose, settle, render, plan and execute one grasp.
+
+    ``policy``: a name for :func:`make_policy` or a Policy; its best grasp is executed.
+    """
     from simgrasp.simulation import Cell, SimulationError
 
-    if policy not in POLICIES:
-        raise SimgraspError(f"unknown policy {policy!r}: choose one of {', '.join(POLICIES)}")
     t0 = time.perf_counter()
+    pol = make_policy(policy, mu)
     cell = cell or Cell([obj])
     name = obj.name
     cell.reset()
@@ -75,13 +73,15 @@ def run_trial(obj: ObjectSpec, seed: int, policy: str = "oracle", mu: float = 0.
         out = Outcome(target=name, sim_error=True, error=str(exc))
         return TrialResult(out, None, cell.observe(), (pos, quat))
     obs = cell.observe()
-    grasp = plan(cell, policy, name, mu)
+    grasps = pol.plan(obs, cell)
+    grasp = grasps[0] if grasps else None
     if grasp is None:
-        out = Outcome(target=name, error=f"{policy} policy found no grasp on {name!r}")
+        out = Outcome(target=name, error=f"{getattr(pol, 'name', 'policy')} policy found no grasp on {name!r}")
     else:
         out = cell.execute(grasp, name)
         out.extra["grasp"] = grasp.to_dict()
-    out.extra.update({"object": name, "seed": int(seed), "policy": policy, "mu": float(mu), "settled": bool(settled),
+    out.extra.update({"object": name, "seed": int(seed), "policy": getattr(pol, "name", str(policy)),
+                      "mu": float(getattr(pol, "mu", mu)), "settled": bool(settled),
                       "pose": {"pos": [float(v) for v in pos], "quat": [float(v) for v in quat]},
                       "trial_wall_time": time.perf_counter() - t0})
     return TrialResult(out, grasp, obs, (pos, quat))

@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 import collections
 import datetime
-import json
+import os
 import platform
 import sys
 import time
@@ -33,6 +33,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--trials", type=int, default=100)
     ap.add_argument("--mu", type=float, default=0.4)
+    ap.add_argument("--controls", type=int, default=15, help="negative-control trials (0 = none)")
     ap.add_argument("--out", default=str(HERE / "report.md"))
     args = ap.parse_args(argv)
 
@@ -46,6 +47,12 @@ def main(argv: list[str] | None = None) -> int:
         rows.append(r.outcome)
         print(f"seed {seed:3d} {name:8s} {r.outcome.status}", flush=True)
     wall = time.perf_counter() - t0
+    # Negative control: the same first seeds with mu = 0.95, i.e. w_c wider than every object,
+    # so nothing is squeezed; the success criterion must then fail.
+    controls = []
+    for seed in range(args.controls):
+        name = names[seed % len(names)]
+        controls.append(run_trial(cells[name].spec(name), seed, "oracle", 0.95, cell=cells[name]).outcome)
 
     by_obj = collections.defaultdict(list)
     for o in rows:
@@ -59,7 +66,8 @@ def main(argv: list[str] | None = None) -> int:
         "",
         f"- command: `{cmd}`",
         f"- date (UTC): {datetime.datetime.now(datetime.timezone.utc).strftime('%Y-%m-%d %H:%M')}",
-        f"- machine: {platform.node()}, {platform.processor() or platform.machine()}, Python {platform.python_version()}, "
+        f"- machine: {platform.node()}, {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, "
+        f"Python {platform.python_version()}, "
         f"MuJoCo {__import__('mujoco').__version__}",
         f"- trials: {args.trials} (seed s -> object {names}[s % 3], uniform position and yaw in the workspace), "
         f"mu = {args.mu}",
@@ -79,6 +87,11 @@ def main(argv: list[str] | None = None) -> int:
         lines.append(f"| {name} | {len(os_)} | {c('success')} | {c('collision')} | {c('table_contact')} | {c('drop')} | "
                      f"{c('damage')} | {c('ik_failure')} | {c('sim_error')} | "
                      f"{np.mean([o.peak_squeeze_force for o in os_]):.1f} | {np.mean([o.sim_time for o in os_]):.2f} |")
+    if controls:
+        n_c = sum(o.success for o in controls)
+        lines += ["", f"Negative control (seeds 0-{len(controls) - 1}, mu = 0.95: the closing width is wider than the "
+                      f"object, nothing is squeezed): {n_c}/{len(controls)} successes "
+                      f"(expected 0; mean squeeze {np.mean([o.peak_squeeze_force for o in controls]):.1f} N)."]
     fails = [(i, o) for i, o in enumerate(rows) if not o.success]
     lines += ["", "## Failures", ""]
     lines += [f"- seed {i} ({o.target}): {o.status}" + (f", {o.error}" if o.error else "")

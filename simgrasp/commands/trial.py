@@ -16,7 +16,10 @@ def register(subparsers) -> None:
     p = subparsers.add_parser("trial", help="one seeded grasp trial on one object",
                               description=__doc__.splitlines()[0],
                               formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__.split("\n", 1)[1])
-    p.add_argument("--policy", default="oracle", help="grasp policy (built in: oracle)")
+    p.add_argument("--policy", default="oracle",
+                   help="oracle (default: from the object's known pose and geometry), a network policy "
+                        "(edinet, ggcnn, grconvnet ...; needs its checkpoint) or module:function")
+    p.add_argument("--checkpoint", default=None, help="checkpoint for a network policy (default models/<policy>.pt)")
     p.add_argument("--object", default="box", help="object name: box, cylinder, sphere or a household50 object")
     p.add_argument("--seed", type=int, default=0, help="seed of the object's pose (default 0)")
     p.add_argument("--mu", type=float, default=0.4, help="closing ratio w_c = mu * w_o, in (0, 1] (default 0.4)")
@@ -34,12 +37,9 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
 
     from simgrasp.errors import SimgraspError
-    from simgrasp.trial import POLICIES
+    from simgrasp.trial import make_policy
 
-    if args.policy not in POLICIES:
-        raise SimgraspError(f"unknown policy {args.policy!r}: choose one of {', '.join(POLICIES)}")
-    if not (0.0 < args.mu <= 1.0) or not np.isfinite(args.mu):
-        raise SimgraspError(f"--mu must be in (0, 1], got {args.mu}")
+    policy = make_policy(args.policy, args.mu, args.checkpoint)  # one-line errors: name, checkpoint, mu
     if args.view:
         if not _has_display():
             raise SimgraspError("--view needs a display (no DISPLAY or WAYLAND_DISPLAY set); use --image out.png instead")
@@ -73,7 +73,7 @@ def run(args: argparse.Namespace) -> int:
             viewer.sync()
 
         cell.step_callback = sync
-    result = run_trial(obj, args.seed, args.policy, args.mu, cell=cell)
+    result = run_trial(obj, args.seed, policy, args.mu, cell=cell)
     out = result.outcome
     if args.image:
         import cv2

@@ -29,7 +29,7 @@ necks of bottles come out of the same rule.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -291,7 +291,9 @@ def oracle_grasps(cell, target: str | None = None, config: OracleConfig = Oracle
     """(object name, best grasp) for ``target``, or for every graspable object in the workspace.
 
     Without a target the objects are ordered top of the pile first (highest
-    top surface), the natural order for clearing clutter from above.
+    top surface), the natural order for clearing clutter from above; the
+    grasps' ``quality`` follows that order (1 for the first, decreasing), so a
+    caller that sorts by quality keeps it.
     """
     names = [target] if target is not None else [n for n in cell.active_objects() if cell.in_workspace(n)]
     table_z = cell.workspace.table_z
@@ -302,4 +304,5 @@ def oracle_grasps(cell, target: str | None = None, config: OracleConfig = Oracle
         if gs:
             found.append((max(float(v[:, 2].max()) for v in parts), name, gs[0]))
     found.sort(key=lambda t: -t[0])
-    return [(name, g) for _, name, g in found]
+    k = max(len(found), 1)
+    return [(name, replace(g, quality=1.0 - 0.5 * i / k)) for i, (_, name, g) in enumerate(found)]
