@@ -115,3 +115,23 @@ def test_bad_grasps_are_recorded_not_raised(box_cell, grasp, words):
     out = box_cell.execute(grasp, "box")
     assert out.ik_failure and not out.success and words in out.error
     assert out.to_dict()["status"] == "ik_failure"
+
+
+def test_trial_command_json_image_and_errors(tmp_path, capsys):
+    import json
+
+    from simgrasp.cli import main
+
+    png = tmp_path / "view.png"
+    assert main(["trial", "--policy", "oracle", "--object", "box", "--seed", "0", "--json", "--image", str(png)]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["success"] and out["status"] == "success" and out["target"] == "box"
+    import cv2
+
+    img = cv2.imread(str(png))
+    assert img.shape == (480, 640, 3)
+    assert main(["trial", "--object", "no_such_object"]) == 2
+    assert main(["trial", "--policy", "no_such_policy"]) == 2
+    assert main(["trial", "--mu", "1.5"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("simgrasp trial: error:") == 3 and "Traceback" not in err

@@ -65,11 +65,11 @@ def run(args: argparse.Namespace) -> int:
         def sync() -> None:  # play at real time
             if not viewer.is_running():
                 return
+            if cell.data.time < wall0[1]:  # a reset rewound the clock
+                wall0[:] = [time.perf_counter(), cell.data.time]
             ahead = cell.data.time - wall0[1] - (time.perf_counter() - wall0[0])
             if ahead > 0.02:
                 time.sleep(ahead)
-            if cell.data.time - wall0[1] < 0:  # reset rewound the clock
-                wall0[:] = [time.perf_counter(), cell.data.time]
             viewer.sync()
 
         cell.step_callback = sync
