@@ -20,6 +20,8 @@ def register(sub) -> None:
     p.add_argument("--input", default="rgbd", choices=["rgb", "d", "rgbd"], help="input mode (default rgbd)")
     p.add_argument("--variant", default=None, choices=["baseline", "residual", "inception", "full"],
                    help="EDINet ablation variant (paper table 1; default full)")
+    p.add_argument("--heads", default="bounded", choices=["bounded", "linear"],
+                   help="output heads: bounded (sigmoid Q/width, tanh cos/sin) or linear (as published)")
     p.add_argument("--size", type=int, default=224, help="network input size, px (default 224)")
     p.add_argument("--epochs", type=int, default=20, help="epochs (default 20; the paper trains 110 on a GPU)")
     p.add_argument("--batch-size", type=int, default=8)
@@ -64,10 +66,11 @@ def run(args: argparse.Namespace) -> int:
     except ValueError:
         raise SimgraspError(f"--fractions must be three numbers like 0.8,0.1,0.1, got {args.fractions!r}") from None
     cfg = TrainConfig(data=args.data, out=args.out, model=args.model, input_mode=args.input, variant=args.variant,
-                      size=args.size, epochs=args.epochs, batch_size=args.batch_size, lr=args.lr,
+                      heads=args.heads, size=args.size, epochs=args.epochs, batch_size=args.batch_size, lr=args.lr,
                       lr_step=args.lr_step, seed=args.seed, split=args.split, fractions=fractions,
-                      augment=not args.no_augment, q_loss=args.q_loss, depth=args.depth, object_map=args.object_map,
-                      width_scale=args.width_scale, workers=args.workers, threads=args.threads)
+                      augment=not args.no_augment, q_loss=args.q_loss, depth=args.depth,
+                      object_map=args.object_map, width_scale=args.width_scale, workers=args.workers,
+                      threads=args.threads)
     command = _command_line(args)
     res = train(cfg, resume=args.resume, progress=not args.quiet, command=command)
     print(f"{res.out}: {res.epochs_done} epochs, best val accuracy@0.25 {100 * res.best_val_acc:.1f}% "

@@ -51,6 +51,7 @@ class TrainConfig:
     model: str = "edinet"
     input_mode: str = "rgbd"
     variant: str | None = None
+    heads: str = "bounded"  # bounded (sigmoid/tanh) | linear (published GG-CNN / GR-ConvNet)
     size: int = 224
     epochs: int = 20
     batch_size: int = 8
@@ -174,7 +175,7 @@ def train(cfg: TrainConfig, resume: bool = False, progress: bool = True, command
     train_ds = GraspDataset(reader, folds["train"], pre, augment=cfg.augment, seed=cfg.seed)
     val_ds = GraspDataset(reader, folds["val"], pre, augment=False)
 
-    model_cfg = ModelConfig(name=cfg.model, input_mode=cfg.input_mode, variant=cfg.variant)
+    model_cfg = ModelConfig(name=cfg.model, input_mode=cfg.input_mode, variant=cfg.variant, heads=cfg.heads)
     torch.manual_seed(cfg.seed)
     net = build_model(model_cfg)
     opt = torch.optim.Adam(net.parameters(), lr=cfg.lr)
