@@ -24,8 +24,9 @@ comes from the simulated contacts and poses:
   summing per body makes it independent of how many contact points MuJoCo
   uses for one face;
 * success: at the end of the hold the target's lowest point is at least
-  ``success_height`` above the table and it was not damaged; ``drop``: it
-  rose at least ``drop_rise`` with the gripper, then ended below that height.
+  ``success_height`` above the table, it touches the hand, and it was not
+  damaged; ``drop``: it rose at least ``drop_rise`` with the gripper, then
+  ended below that height.
 
 With ``target=None`` the target is the object squeezed hardest at the end of
 closing (clutter: "whatever the gripper got").
@@ -540,10 +541,21 @@ class Cell:
             out.extra["peak_contact_force"] = float(mon.peak_force[ti])
             height = self.bottom_height(target)
             out.lift_height = float(height - z_start)
-            held = height >= cfg.success_height
+            # up there AND touching the hand: an object that merely sits high in a pile is not held
+            held = height >= cfg.success_height and ti in self._touching_robot()
             out.success = bool(held and not damaged[ti])
             out.drop = bool(not held and max_rise >= cfg.drop_rise)
             out.extra["max_rise"] = float(max_rise)
+
+    def _touching_robot(self) -> set[int]:
+        """Indices of the objects in contact with the robot now."""
+        d = self.data
+        if d.ncon == 0:
+            return set()
+        g = d.contact.geom
+        rob = self._is_robot[g]
+        obj = self._geom_obj[g][:, ::-1]
+        return set(obj[rob & (obj >= 0)].tolist())
 
     def go_home(self) -> None:
         """Move the arm back to home through the actuators and open the jaws (e.g. between clutter grasps)."""
