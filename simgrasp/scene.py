@@ -87,7 +87,9 @@ def unique_names(objects: Sequence[ObjectSpec]) -> tuple[str, ...]:
 
 def _digest(objects: Sequence[ObjectSpec], scene_xml: Path) -> str:
     h = hashlib.sha1(str(scene_xml).encode())
-    h.update(str(Path(scene_xml).stat().st_mtime_ns).encode())
+    # the scene and every MJCF it may include (edits during a session invalidate the cache)
+    for f in sorted(Path(scene_xml).parent.rglob("*.xml")):
+        h.update(f"{f}:{f.stat().st_mtime_ns}".encode())
     for o in objects:
         h.update(repr((o.name, o.mass, o.friction, o.rgba)).encode())
         for p in o.parts:
