@@ -202,6 +202,7 @@ def main() -> None:
         "wall_s": round(wall, 1),
         "scenes_per_min": round(60 * args.scenes / wall, 1),
         "verified_candidates_per_min": round(60 * tot["candidates_verified"] / wall, 1),
+        "physics_trials_per_min": round(60 * (tot["candidates_verified"] + sum(r.get("reverified", 0) for r in log)) / wall, 1),
         "grasps_per_min": round(60 * tot["grasps"] / wall, 1),
         "projected_min_for_3000_scenes": round(3000 * wall / args.scenes / 60, 1),
         "s_per_scene_per_worker": round(scene_wall / max(len(log), 1), 3),

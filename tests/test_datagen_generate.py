@@ -113,6 +113,10 @@ def test_labels_convert_back_to_the_verified_grasps(one_worker):
             assert np.allclose(wg.position[:2], t["position"][:2], atol=1e-3)
             assert max(wg.position[2], z_min) == pytest.approx(t["position"][2], abs=1e-3)
             assert angle_diff(wg.yaw, t["yaw"]) < 1e-3
-            assert wg.width_open == pytest.approx(min(t["contact_width"] + 0.02, 0.08), abs=1e-3)
+            assert wg.width_open == pytest.approx(t["label_width"], abs=1e-3)
+            if t["label_opening"] == "contact":  # the finger gap at contact + 2 x 1 cm clearance
+                assert t["label_width"] == pytest.approx(min(t["contact_width"] + 0.02, 0.08), abs=1e-6)
+            else:  # re-verified at that opening, it failed: the label keeps the tested opening
+                assert not t["relabel"]["success"] and t["label_width"] == pytest.approx(t["width_open"], abs=1e-6)
             checked += 1
     assert checked > 0

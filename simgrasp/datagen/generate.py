@@ -82,6 +82,7 @@ class GenerateConfig:
     candidates: CandidateConfig = field(default_factory=CandidateConfig)
     verify: VerifyConfig = field(default_factory=VerifyConfig)
     rig_settle_time: float = 0.1
+    relabel_tolerance: float = 0.002  # m: a label opening further than this from the tested one is re-verified
     sleep: bool = True  # MuJoCo island sleeping in the verification rig (see rig.py and bench_datagen.py)
 
     def to_dict(self) -> dict:
@@ -339,12 +340,28 @@ def run_scene(cfg: GenerateConfig, index: int, out_dir: Path) -> dict:
         trial["position"] = [round(float(v), 5) for v in wg.position]
         trial["pixel"] = [round(float(g.x), 2), round(float(g.y), 2)]
         if res.success:
-            w_label = min((res.contact_width if res.contact_width is not None else res.final_width) + 2 * cc.clearance,
-                          MAX_WIDTH)
+            # The label's opening is the gap the fingers met the object at, plus clearance.  The
+            # benchmark will open to exactly that, so when it differs from the opening just tested
+            # the grasp is verified again at the label's opening; if that fails, the tested
+            # (also verified) opening is the label.
+            w_gap = res.contact_width if res.contact_width is not None else res.final_width
+            w_label = min(w_gap + 2 * cc.clearance, MAX_WIDTH)
+            trial["label_opening"] = "tested"
+            if abs(w_label - wg.width_open) > cfg.relabel_tolerance:
+                again = verify_grasp(rig, state, c.target, wg.position, wg.yaw, w_label, cfg.verify,
+                                     fragility=specs[c.target].fragility)
+                trial["relabel"] = again.to_dict()
+                if again.success:
+                    trial["label_opening"] = "contact"
+                else:
+                    w_label = wg.width_open
+            else:
+                trial["label_opening"] = "contact"
             lg = _image_grasp(camera, wg.position, wg.yaw, w_label, cc.jaw, surf)
             # The label's centre is the pixel the benchmark read; only the opening changes.
             lg.x, lg.y = g.x, g.y
             rects.append(lg)
+            trial["label_width"] = round(float(w_label), 6)
             trial["label_width_px"] = round(float(lg.width_open), 3)
         trials.append(trial)
     timing["verify"] = time.perf_counter() - t
@@ -368,6 +385,7 @@ def run_scene(cfg: GenerateConfig, index: int, out_dir: Path) -> dict:
         "scene": sid, "index": int(index), "object_id": oid, "group": group,
         "objects": [specs[n].name for n in names], "n_objects": len(names),
         "placement": place_info, "candidates": len(cands), "verified": sum(1 for tr in trials if "success" in tr),
+        "reverified": sum(1 for tr in trials if "relabel" in tr),
         "succeeded": n_ok, "grasps": len(rects), "success": n_ok > 0,
         "seed": int(seed),
     }

@@ -16,9 +16,9 @@ and its outcome rules:
    exceeded its fragility limit (the cell's damage rule), and no other object
    rose more than ``max_other_rise`` with it (``multi``).
 
-Two shortcuts stop a trial early without changing its outcome: a target not
-pinched by both jaws after the squeeze cannot come up (``miss``), and a
-target below the success height during the hold has slipped out (``drop``).
+Two shortcuts stop a trial early without changing its outcome: a target the
+hand does not touch after the squeeze cannot come up (``miss``), and a target
+below the success height during the hold has slipped out (``drop``).
 
 Every motion goes through the carrier's servos inside ``mj_step``; the scene
 is reset between candidates with ``mj_setState`` (no recompile), so a
@@ -231,8 +231,9 @@ def verify_grasp(rig: Rig, state: np.ndarray, target: str, position, yaw: float,
             contact_width = rig.opening()
     if unstable():
         return result(False, "sim_error", contact_width, 0.0)
-    if con.hand_touching()[0] != {1, 2}:
-        # Not pinched between the jaws: nothing will lift it.
+    if not con.hand_touching()[0]:
+        # The hand does not touch the target at all: nothing will lift it.  (One finger
+        # is enough to keep going: a hooked object can come up without a squeeze.)
         return result(False, "damage" if (check_force and peak > fragility) else "miss", contact_width, 0.0)
 
     # Lift, then hold with the height checked every 0.1 s: below the success height after
