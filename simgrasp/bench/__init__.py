@@ -1,0 +1,18 @@
+"""Benchmark protocols: the paper's experiments replayed in simulation (issue 7).
+
+* :mod:`.runner`    resumable, worker-count-independent execution of TrialSpecs;
+* :mod:`.single`    single objects at seeded poses (paper 8.1, table 5);
+* :mod:`.clutter`   clutter removal from dumped piles (paper 8.2, table 6);
+* :mod:`.mu_sweep`  w_c = mu * w_o for mu in 0.1..0.5 (paper 7.1);
+* :mod:`.world`     the protocols' view of the cell (scenes, clearing a pile);
+* :mod:`.common`    per-worker context (policy, objects) and one grasp attempt;
+* :mod:`.protocol`  run folder -> trials -> summary -> report;
+* :mod:`.runfolder` config.json (rerun settings + provenance), JSON helpers;
+* :mod:`.summary`   deterministic summary.json; :mod:`.report` report.md;
+  :mod:`.plots` PNG plots; :mod:`.pictures` figure-5-style grasp pictures;
+  :mod:`.paper` the paper's own figures (real robot).
+
+The command line is ``simgrasp bench single|clutter|mu-sweep|report``
+(:mod:`simgrasp.commands.bench`); policies come from
+:mod:`simgrasp.policies.registry`.
+"""

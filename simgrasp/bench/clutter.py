@@ -10,6 +10,9 @@ grasp, after ``max_consecutive_failures`` (3) failed grasps in a row, or after
 Grasp success rate = successes / attempts; declutter rate = objects removed by
 successful grasps / objects drawn.  An attempt is every grasp the policy
 returned and the cell executed (IK failures included: the policy chose it).
+``damage`` counts attempts in which the cell saw any fragile object over its
+limit (which includes one crushed under the pile itself); ``damage_touched``
+only those in which the damaged object was the target or touched by the hand.
 """
 from __future__ import annotations
 
@@ -65,7 +68,8 @@ def _episode(spec: TrialSpec) -> dict:
     log: list[dict] = []
     consecutive = 0
     end = None
-    counts = dict(successes=0, removed=0, collisions=0, drops=0, damage=0, ik_failures=0, sim_errors=0)
+    counts = dict(successes=0, removed=0, collisions=0, drops=0, damage=0, damage_touched=0, ik_failures=0,
+                  sim_errors=0)
     while end is None:
         if not remaining:
             end = "cleared"
@@ -84,6 +88,11 @@ def _episode(spec: TrialSpec) -> dict:
         counts["collisions"] += bool(rec.get("collision"))
         counts["drops"] += bool(rec.get("drop"))
         counts["damage"] += bool(rec.get("damage"))
+        # The cell flags any fragile object over its limit, including one crushed by the
+        # pile's own weight; this counts only damage to an object the hand touched.
+        extra = rec.get("extra") or {}
+        rec["damage_touched"] = bool(set(extra.get("damaged") or []) & (set(extra.get("touched") or []) | {rec.get("target")}))
+        counts["damage_touched"] += rec["damage_touched"]
         counts["ik_failures"] += bool(rec.get("ik_failure"))
         counts["sim_errors"] += bool(rec.get("sim_error"))
         if rec.get("sim_error"):

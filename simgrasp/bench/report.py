@@ -160,21 +160,25 @@ def _clutter(run_dir: Path, cfg: dict, s: dict) -> list[str]:
     lines += ["Accuracy is the grasp success rate, successes / attempts, as in the paper (281/300).", ""]
     lines += ["## Overall", "",
               "| episodes | objects | attempts | successes | grasp success (%) | removed | declutter (%) | "
-              "collisions | drops | damage | IK failures | sim errors | left workspace |",
+              "collisions | drops | damage (any / touched) | IK failures | sim errors | left workspace |",
               "|" + "---|" * 13,
               f"| {t['episodes']} | {t['n_objects']} | {t['attempts']} | {t['successes']} | "
               f"{_pct(t['successes'], t['attempts'])} | {t['removed']} | {_pct(t['removed'], t['n_objects'])} | "
-              f"{t['collisions']} | {t['drops']} | {t['damage']} | {t['ik_failures']} | {t['sim_errors']} | "
-              f"{t['left_workspace']} |", "",
+              f"{t['collisions']} | {t['drops']} | {t['damage']} / {t.get('damage_touched', 0)} | {t['ik_failures']} | "
+              f"{t['sim_errors']} | {t['left_workspace']} |", "",
+              "Damage *any*: attempts in which some fragile object went over its limit, which includes one crushed "
+              "under the pile's own weight; *touched*: the damaged object was the target or touched by the hand. "
+              "Left workspace: objects that left it in the dump or were pushed out.", "",
               "Episodes ended by: " + ", ".join(f"{k} {v}" for k, v in t["end_reasons"].items()) + ".", ""]
     plots.clutter_episodes(s, run_dir / "plots" / "clutter_episodes.png", f"Clutter: {_setting(run)}")
     lines += ["## Per episode", "", "![episodes](plots/clutter_episodes.png)", "",
               "| episode | objects | attempts | successes | grasp success (%) | removed | declutter (%) | collisions | "
-              "drops | damage | left workspace | end |", "|" + "---|" * 12]
+              "drops | damage (any / touched) | left workspace | end |", "|" + "---|" * 12]
     for r in s["episodes"]:
         lines.append(f"| {r['id']} | {r['n_objects']} | {r['attempts']} | {r['successes']} | "
                      f"{_pct(r['successes'], r['attempts'])} | {r['removed']} | {_pct(r['removed'], r['n_objects'])} | "
-                     f"{r['collisions']} | {r['drops']} | {r['damage']} | {r['left_workspace']} | {r['end_reason']} |")
+                     f"{r['collisions']} | {r['drops']} | {r['damage']} / {r.get('damage_touched', 0)} | "
+                     f"{r['left_workspace']} | {r['end_reason']} |")
     return lines + [""]
 
 

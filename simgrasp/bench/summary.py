@@ -67,8 +67,8 @@ def summarize_mu_sweep(records: list[dict], config: dict) -> dict:
     }
 
 
-EPISODE_KEYS = ("attempts", "successes", "removed", "collisions", "drops", "damage", "ik_failures",
-                "sim_errors", "left_workspace")
+EPISODE_KEYS = ("attempts", "successes", "removed", "collisions", "drops", "damage", "damage_touched",
+                "ik_failures", "sim_errors", "left_workspace")
 
 
 def episode_row(ep: dict) -> dict:
