@@ -29,13 +29,17 @@ One scene, from its own seed ``derive_seed(run seed, scene index)`` only:
    trial per candidate from the same saved state.
 7. **Labels**: every successful grasp becomes a rectangle centred on its
    pixel, opening = the finger gap measured at contact + clearance, jaw size
-   = the finger pad, both in pixels at the grasp depth.
+   = the finger pad, both in pixels at the grasp depth.  The benchmark will
+   open to exactly the label's opening, so a label whose opening differs from
+   the one tested by more than ``relabel_tolerance`` is verified again at its
+   own opening (if that fails, the tested opening, also verified, is used).
 
 Output (``DIR``): ``<object id>/<scene id>_RGB.png``, ``_perfect_depth.tiff``,
 ``_stereo_depth.tiff``, ``_mask.png``, ``_camera.json``, ``_grasps.txt``
 (the Jacquard writer of :mod:`simgrasp.data.writer`) and ``_scene.json``
 (objects, poses, every candidate and its outcome); ``scenes.jsonl`` (one
-record per finished scene, the resume log) and ``manifest.json``.  A scene's
+record per finished scene with its wall and CPU time: the resume log and the
+progress on disk) and ``manifest.json``.  A scene's
 files are written to a temporary folder and moved into place, the scene
 record last, so an interrupted run never leaves a half-written scene that
 counts as done.

@@ -189,10 +189,12 @@ def verify_grasp(rig: Rig, state: np.ndarray, target: str, position, yaw: float,
 
     def step(n: int = 1) -> None:
         nonlocal peak
+        if not check_force:
+            mujoco.mj_step(m, d, nstep=n)
+            return
         for _ in range(n):
             mujoco.mj_step(m, d)
-            if check_force:
-                peak = max(peak, con.target_force())
+            peak = max(peak, con.target_force())
 
     def result(success: bool, status: str, contact_width, lift: float) -> TrialResult:
         return TrialResult(success, status, w_o, contact_width, rig.opening(), peak, lift, collision, table_contact,
