@@ -6,7 +6,8 @@ hull, which is exactly what a convex part is).  The object's mass is spread
 over the parts in proportion to their volume, so a decomposed object gets the
 centre of mass and inertia of a uniform solid.  Every collision geom uses
 ``condim`` 4 (sliding + torsional friction: without torsion a pinched object
-spins freely about the jaw axis) and the object's sliding friction.
+spins freely about the jaw axis) and the object's sliding friction, which
+wins over the pads' and the table's (see :data:`PRIORITY`).
 
 If the spec has a visual mesh it is added as a render-only geom (group
 :data:`VISUAL_GROUP`, no contacts, no mass) and the collision geoms move to
@@ -34,6 +35,15 @@ TORSIONAL_FRICTION = 0.005
 ROLLING_FRICTION = 0.0001
 #: condim 4: sliding + torsional friction (see FACTS.md, "Contact settings").
 CONDIM = 4
+#: Object geoms outrank the finger pads (priority 1) and the table (0), so a contact
+#: takes the object's friction: ``ObjectSpec.friction`` is the coefficient of the
+#: object's surface against rubber pads and the table.  With equal priorities MuJoCo
+#: takes the larger friction of the two geoms, and the pads' 1.0 would make every
+#: object, slippery or not, equally easy to hold.
+PRIORITY = 2
+#: The higher-priority geom also sets solref, so objects carry the pads' stiff 5 ms
+#: time constant (>= 2 timesteps at 2 ms): little penetration under a 70 N squeeze.
+SOLREF = (0.005, 1.0)
 
 _KIND_TO_GEOM = {
     "box": mujoco.mjtGeom.mjGEOM_BOX,
@@ -166,6 +176,8 @@ def add_object(
         g.mass = float(m)
         g.friction = np.array([obj.friction, TORSIONAL_FRICTION, ROLLING_FRICTION])
         g.condim = CONDIM
+        g.priority = PRIORITY
+        g.solref = np.array(SOLREF)
         g.rgba = np.asarray(part.rgba if part.rgba is not None else obj.rgba, float)
         g.group = COLLISION_GROUP if has_visual else 0
 
