@@ -256,18 +256,106 @@ def _image_grasp(camera, position, yaw: float, width_open: float, jaw: float, su
     return g
 
 
-def run_scene(cfg: GenerateConfig, index: int, out_dir: Path) -> dict:
-    """Generate, verify and write scene ``index``; returns its record (also written as ``_scene.json``)."""
-    from simgrasp.bench.runner import derive_seed
-    from simgrasp.data.jacquard import GRASPS_SUFFIX
-    from simgrasp.data.sample import Sample
-    from simgrasp.data.writer import write_sample
-    from simgrasp.datagen.candidates import contacts_at, object_hulls, sample_candidates
-    from simgrasp.datagen.noise import apply_depth_noise
-    from simgrasp.datagen.rig import PlacedObject, Rig
+@dataclass
+class _Scene:
+    """A placed, pictured scene and its verification rig: what every candidate is tried on."""
+
+    cfg: GenerateConfig
+    obs: Any  # Observation (rgb, perfect depth, camera, mask)
+    workspace: Any
+    specs: dict
+    hulls: dict
+    rig: Any
+    state: np.ndarray
+
+
+def _try_candidate(sc: _Scene, c, policy) -> tuple[dict, Any]:
+    """One candidate through the benchmark's image -> world conversion and the physics.
+
+    Returns the trial record and the label (an image Grasp) if it succeeded, else None.
+    """
+    from simgrasp.datagen.candidates import contacts_at
     from simgrasp.datagen.verify import verify_grasp
     from simgrasp.gripper import MAX_WIDTH
     from simgrasp.policies.base import apply_width
+
+    cfg, cc, camera = sc.cfg, sc.cfg.candidates, sc.obs.camera
+    trial: dict[str, Any] = {"target": c.target, "yaw": round(float(c.yaw), 5), "width_geom": round(c.width, 5)}
+    surf = _surface_z([h for hs in sc.hulls.values() for h in hs], c.position[:2], sc.workspace.table_z)
+    g = _image_grasp(camera, c.position, c.yaw, min(c.width + 2 * cc.clearance, MAX_WIDTH), cc.jaw, surf)
+    policy.detect = lambda *_: [g]
+    try:
+        (wg,) = policy.propose(sc.obs, _Table(sc.workspace))
+    except Exception as exc:  # noqa: BLE001 - no valid depth under the pixel etc.: not executable
+        trial.update(status="not_executable", error=str(exc)[:120])
+        return trial, None
+    # The opening the object needs where the TCP will actually be.
+    need = contacts_at(sc.hulls[c.target], wg.position, wg.yaw, cc, table_z=sc.workspace.table_z)
+    if need is None:
+        trial.update(status="no_contact_at_height", z=round(float(wg.position[2]), 4))
+        return trial, None
+    wg.width_open = min(need + 2 * cc.clearance, MAX_WIDTH)
+    wg = apply_width(wg, "adaptive", cfg.verify.mu)
+    fragility = sc.specs[c.target].fragility
+    res = verify_grasp(sc.rig, sc.state, c.target, wg.position, wg.yaw, wg.width_open, cfg.verify, fragility=fragility)
+    trial.update(res.to_dict())
+    trial["position"] = [round(float(v), 5) for v in wg.position]
+    trial["pixel"] = [round(float(g.x), 2), round(float(g.y), 2)]
+    if not res.success:
+        return trial, None
+    # The label's opening is the gap the fingers met the object at, plus clearance.  The
+    # benchmark will open to exactly that, so when it differs from the opening just tested the
+    # grasp is verified again at the label's opening; if that fails, the tested (also
+    # verified) opening is the label.
+    gap = res.contact_width if res.contact_width is not None else res.final_width
+    w_label = min(gap + 2 * cc.clearance, MAX_WIDTH)
+    trial["label_opening"] = "contact"
+    if abs(w_label - wg.width_open) > cfg.relabel_tolerance:
+        again = verify_grasp(sc.rig, sc.state, c.target, wg.position, wg.yaw, w_label, cfg.verify, fragility=fragility)
+        trial["relabel"] = again.to_dict()
+        if not again.success:
+            trial["label_opening"] = "tested"
+            w_label = wg.width_open
+    label = _image_grasp(camera, wg.position, wg.yaw, w_label, cc.jaw, surf)
+    label.x, label.y = g.x, g.y  # centred on the pixel the benchmark read; only the opening changes
+    trial["label_width"] = round(float(w_label), 6)
+    trial["label_width_px"] = round(float(label.width_open), 3)
+    return trial, label
+
+
+def _write_scene(out_dir: Path, oid: str, sid: str, sc: _Scene, labels: list, stereo, scene_doc: dict) -> None:
+    """Write the scene's files into a temporary folder, then move them into ``out_dir/oid``, the record last."""
+    import cv2
+
+    from simgrasp.data.jacquard import GRASPS_SUFFIX
+    from simgrasp.data.sample import Sample
+    from simgrasp.data.writer import write_sample
+    from simgrasp.grasp.rect import as_rects
+
+    tmp_root = out_dir / TMP_DIR / sid
+    if tmp_root.exists():
+        shutil.rmtree(tmp_root)
+    obs = sc.obs
+    sample = Sample(rgb=obs.rgb, depth=obs.depth, rects=as_rects(labels) if labels else np.zeros((0, 4, 2)),
+                    object_id=oid, sample_id=sid, camera=obs.camera)
+    prefix = write_sample(tmp_root, sample, mask=(obs.mask >= 0))
+    if stereo is not None:
+        cv2.imwrite(str(prefix.with_name(sid + STEREO_SUFFIX)), stereo)
+    prefix.with_name(sid + SCENE_SUFFIX).write_text(json.dumps(scene_doc))
+    dest = out_dir / oid
+    dest.mkdir(parents=True, exist_ok=True)
+    last = (GRASPS_SUFFIX, SCENE_SUFFIX)
+    for f in sorted(prefix.parent.iterdir(), key=lambda p: tuple(p.name.endswith(x) for x in last)):
+        os.replace(f, dest / f.name)
+    shutil.rmtree(tmp_root, ignore_errors=True)
+
+
+def run_scene(cfg: GenerateConfig, index: int, out_dir: Path) -> dict:
+    """Generate, verify and write scene ``index``; returns its record (also in its ``_scene.json``)."""
+    from simgrasp.bench.runner import derive_seed
+    from simgrasp.datagen.candidates import object_hulls, sample_candidates
+    from simgrasp.datagen.noise import apply_depth_noise
+    from simgrasp.datagen.rig import PlacedObject, Rig
     from simgrasp.policies.image import DetectorPolicy
 
     t_start = time.perf_counter()
@@ -280,129 +368,58 @@ def run_scene(cfg: GenerateConfig, index: int, out_dir: Path) -> dict:
     if final.is_file():  # finished by an earlier run whose log line was lost
         return json.loads(final.read_text())["record"]
 
+    # Every random choice of the scene comes from its own seed, in a fixed order.
     seed = derive_seed(cfg.seed, index)
     rng = np.random.default_rng(seed)
     objs = group_objects(cfg, group)
     chosen = plan_scene(cfg, index, rng)
-    poses, specs, workspace, place_info, obs = _place_and_observe(cfg, group, objs, chosen,
-                                                                 np.random.default_rng(rng.integers(2**63)))
+    place_rng, noise_rng, cand_rng = (np.random.default_rng(rng.integers(2**63)) for _ in range(3))
+    poses, specs, workspace, place_info, obs = _place_and_observe(cfg, group, objs, chosen, place_rng)
     names = list(poses)
-    rgb, depth, camera = obs.rgb, obs.depth, obs.camera
-    noise_rng = np.random.default_rng(rng.integers(2**63))
-    stereo = apply_depth_noise(depth, noise_rng, cfg.depth_noise) if cfg.noise else None
+    stereo = apply_depth_noise(obs.depth, noise_rng, cfg.depth_noise) if cfg.noise else None
     timing = {"place_render": time.perf_counter() - t_start}
 
     # The verification rig starts from the pictured poses (settled: they stay within a fraction of a mm).
     t = time.perf_counter()
     rig = Rig([PlacedObject(n, specs[n], *poses[n]) for n in names], sleep=cfg.sleep)
     rig.settle(max_time=cfg.rig_settle_time)
-    state = rig.get_state()
+    hulls = {n: object_hulls(specs[n], *rig.object_pose(n)) for n in names}
+    sc = _Scene(cfg, obs, workspace, specs, hulls, rig, rig.get_state())
     start_poses = {n: [v.tolist() for v in rig.object_pose(n)] for n in names}
     timing["rig"] = time.perf_counter() - t
 
     # Candidates per object, the scene's budget shared evenly.
     t = time.perf_counter()
-    cc = cfg.candidates
-    hulls = {n: object_hulls(specs[n], *rig.object_pose(n)) for n in names}
     per_obj = max(1, int(np.ceil(cfg.candidates_per_scene / max(len(names), 1))))
-    cand_rng = np.random.default_rng(rng.integers(2**63))
+    ccfg = replace(cfg.candidates, per_object=per_obj)
     cands = []
     for n in names:
         others = [h for k in names if k != n for h in hulls[k]]
-        cands += sample_candidates(n, hulls[n], others, workspace.table_z, cand_rng, replace(cc, per_object=per_obj))
+        cands += sample_candidates(n, hulls[n], others, workspace.table_z, cand_rng, ccfg)
     timing["candidates"] = time.perf_counter() - t
 
-    # Each candidate through the benchmark's image -> world conversion, then the physics.
     t = time.perf_counter()
     policy = DetectorPolicy(lambda *_: [], "datagen", mu=cfg.verify.mu)
-    table = _Table(workspace)
-    all_hulls = [h for n in names for h in hulls[n]]
-    trials, rects = [], []
+    trials, labels = [], []
     for c in cands:
-        trial: dict[str, Any] = {"target": c.target, "yaw": round(float(c.yaw), 5), "width_geom": round(c.width, 5)}
-        surf = _surface_z(all_hulls, c.position[:2], workspace.table_z)
-        g = _image_grasp(camera, c.position, c.yaw, min(c.width + 2 * cc.clearance, MAX_WIDTH), cc.jaw, surf)
-        policy.detect = lambda *_, g=g: [g]
-        try:
-            (wg,) = policy.propose(obs, table)
-        except Exception as exc:  # noqa: BLE001 - no valid depth under the pixel etc.: not executable
-            trial.update(status="not_executable", error=str(exc)[:120])
-            trials.append(trial)
-            continue
-        # The opening the object needs where the TCP will actually be.
-        hit = contacts_at(hulls[c.target], wg.position, wg.yaw, cc, table_z=workspace.table_z)
-        if hit is None:
-            trial.update(status="no_contact_at_height", z=round(float(wg.position[2]), 4))
-            trials.append(trial)
-            continue
-        w_need = hit
-        wg.width_open = min(w_need + 2 * cc.clearance, MAX_WIDTH)
-        wg = apply_width(wg, "adaptive", cfg.verify.mu)
-        res = verify_grasp(rig, state, c.target, wg.position, wg.yaw, wg.width_open, cfg.verify,
-                           fragility=specs[c.target].fragility)
-        trial.update(res.to_dict())
-        trial["position"] = [round(float(v), 5) for v in wg.position]
-        trial["pixel"] = [round(float(g.x), 2), round(float(g.y), 2)]
-        if res.success:
-            # The label's opening is the gap the fingers met the object at, plus clearance.  The
-            # benchmark will open to exactly that, so when it differs from the opening just tested
-            # the grasp is verified again at the label's opening; if that fails, the tested
-            # (also verified) opening is the label.
-            w_gap = res.contact_width if res.contact_width is not None else res.final_width
-            w_label = min(w_gap + 2 * cc.clearance, MAX_WIDTH)
-            trial["label_opening"] = "tested"
-            if abs(w_label - wg.width_open) > cfg.relabel_tolerance:
-                again = verify_grasp(rig, state, c.target, wg.position, wg.yaw, w_label, cfg.verify,
-                                     fragility=specs[c.target].fragility)
-                trial["relabel"] = again.to_dict()
-                if again.success:
-                    trial["label_opening"] = "contact"
-                else:
-                    w_label = wg.width_open
-            else:
-                trial["label_opening"] = "contact"
-            lg = _image_grasp(camera, wg.position, wg.yaw, w_label, cc.jaw, surf)
-            # The label's centre is the pixel the benchmark read; only the opening changes.
-            lg.x, lg.y = g.x, g.y
-            rects.append(lg)
-            trial["label_width"] = round(float(w_label), 6)
-            trial["label_width_px"] = round(float(lg.width_open), 3)
+        trial, label = _try_candidate(sc, c, policy)
         trials.append(trial)
+        if label is not None:
+            labels.append(label)
     timing["verify"] = time.perf_counter() - t
 
-    # Write: temp folder, then move into place, the scene record last.
     t = time.perf_counter()
-    tmp_root = out_dir / TMP_DIR / sid
-    if tmp_root.exists():
-        shutil.rmtree(tmp_root)
-    from simgrasp.grasp.rect import as_rects
-
-    sample = Sample(rgb=rgb, depth=depth, rects=as_rects(rects) if rects else np.zeros((0, 4, 2)),
-                    object_id=oid, sample_id=sid, camera=camera)
-    prefix = write_sample(tmp_root, sample, mask=(obs.mask >= 0))
-    if stereo is not None:
-        import cv2
-
-        cv2.imwrite(str(prefix.with_name(sid + STEREO_SUFFIX)), stereo)
-    n_ok = int(sum(1 for tr in trials if tr.get("success")))
+    n_ok = sum(1 for tr in trials if tr.get("success"))
     record = {
         "scene": sid, "index": int(index), "object_id": oid, "group": group,
         "objects": [specs[n].name for n in names], "n_objects": len(names),
         "placement": place_info, "candidates": len(cands), "verified": sum(1 for tr in trials if "success" in tr),
         "reverified": sum(1 for tr in trials if "relabel" in tr),
-        "succeeded": n_ok, "grasps": len(rects), "success": n_ok > 0,
-        "seed": int(seed),
+        "succeeded": n_ok, "grasps": len(labels), "success": n_ok > 0, "seed": int(seed),
     }
     # Only deterministic content in the scene file (timings go to the run log), so the same
     # seed gives byte-identical files.
-    scene = {"record": record, "poses": start_poses, "trials": trials}
-    (prefix.with_name(sid + SCENE_SUFFIX)).write_text(json.dumps(scene))
-    dest = out_dir / oid
-    dest.mkdir(parents=True, exist_ok=True)
-    files = sorted(prefix.parent.iterdir(), key=lambda p: (p.name.endswith(GRASPS_SUFFIX), p.name.endswith(SCENE_SUFFIX)))
-    for f in files:
-        os.replace(f, dest / f.name)
-    shutil.rmtree(tmp_root, ignore_errors=True)
+    _write_scene(out_dir, oid, sid, sc, labels, stereo, {"record": record, "poses": start_poses, "trials": trials})
     timing["write"] = time.perf_counter() - t
     record = dict(record, timing={k: round(v, 4) for k, v in timing.items()})
     record["wall_time"] = round(time.perf_counter() - t_start, 4)
