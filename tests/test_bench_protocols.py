@@ -188,3 +188,20 @@ def test_mu_sweep_grasps_the_same_scenes_at_every_mu(tmp_path):
     s = json.loads((run / "summary.json").read_text())
     assert sorted(s["per_mu"]) == ["0.2", "0.5"] and s["per_mu"]["0.2"]["trials"] == 2
     assert (run / "plots" / "mu_sweep.png").is_file()
+
+
+def test_objects_folder_is_an_object_set(tmp_path, capsys):
+    """`--objects DIR`: a folder of stored objects (as `simgrasp objects import` writes) runs like a built-in set."""
+    from simgrasp.objects.primitives import box
+    from simgrasp.objects.store import save_object
+
+    save_object(box("my_box"), tmp_path / "objs")
+    run = tmp_path / "run"
+    _bench("single", "--policy", "oracle", "--objects", str(tmp_path / "objs"), "--trials", "1", "--out", str(run))
+    (rec,) = _records(run)
+    assert rec["object"] == "my_box" and rec.get("grasp")
+    assert json.loads((run / "config.json").read_text())["run"]["objects"] == str((tmp_path / "objs").resolve())
+    (tmp_path / "empty").mkdir()
+    assert main(["bench", "single", "--policy", "oracle", "--objects", str(tmp_path / "empty"),
+                 "--out", str(tmp_path / "x")]) == 2
+    assert "holds no simgrasp objects" in capsys.readouterr().err

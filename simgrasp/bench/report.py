@@ -164,7 +164,7 @@ def _clutter(run_dir: Path, cfg: dict, s: dict) -> list[str]:
               "|" + "---|" * 13,
               f"| {t['episodes']} | {t['n_objects']} | {t['attempts']} | {t['successes']} | "
               f"{_pct(t['successes'], t['attempts'])} | {t['removed']} | {_pct(t['removed'], t['n_objects'])} | "
-              f"{t['collisions']} | {t['drops']} | {t['damage']} / {t.get('damage_touched', 0)} | {t['ik_failures']} | "
+              f"{t['collisions']} | {t['drops']} | {t['damage']} / {t.get('damage_touched', 'n/a')} | {t['ik_failures']} | "
               f"{t['sim_errors']} | {t['left_workspace']} |", "",
               "Damage *any*: attempts in which some fragile object went over its limit, which includes one crushed "
               "under the pile's own weight; *touched*: the damaged object was the target or touched by the hand. "
@@ -177,7 +177,7 @@ def _clutter(run_dir: Path, cfg: dict, s: dict) -> list[str]:
     for r in s["episodes"]:
         lines.append(f"| {r['id']} | {r['n_objects']} | {r['attempts']} | {r['successes']} | "
                      f"{_pct(r['successes'], r['attempts'])} | {r['removed']} | {_pct(r['removed'], r['n_objects'])} | "
-                     f"{r['collisions']} | {r['drops']} | {r['damage']} / {r.get('damage_touched', 0)} | "
+                     f"{r['collisions']} | {r['drops']} | {r['damage']} / {r.get('damage_touched', 'n/a')} | "
                      f"{r['left_workspace']} | {r['end_reason']} |")
     return lines + [""]
 
