@@ -63,7 +63,7 @@ class CandidateConfig:
     per_object: int = 12           # candidates kept per object
     max_normal_tilt_deg: float = 35.0
     yaw_jitter_deg: float = 12.0
-    cone_deg: float = 35.0  # the pads (friction 1, priority) give a 45 deg cone: propose up to 35, let the physics decide
+    cone_deg: float = 35.0  # generous (friction 0.3-1.1 gives 17-48 deg): the physics decides
     min_width: float = 0.004       # m, contact-to-contact
     max_opening: float = MAX_WIDTH
     clearance: float = OracleConfig.clearance          # m per side, open jaw to object

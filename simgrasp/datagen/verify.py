@@ -12,7 +12,7 @@ and its outcome rules:
    w_c = mu * w_o at the hand's closing speed and left to squeeze for ``squeeze_time``;
 4. the hand lifts ``lift_height`` at ``lift_speed`` and holds ``hold_time``;
 5. success: the target's lowest point ends at least ``success_height`` above
-   the table, the summed normal force between it and any one body never
+   the table and touching the hand, the summed normal force between it and any one body never
    exceeded its fragility limit (the cell's damage rule), and no other object
    rose more than ``max_other_rise`` with it (``multi``).
 
@@ -125,6 +125,14 @@ class _Contacts:
         sides = set(self.side[gh[bo == self.target]].tolist()) - {0}
         return sides, bool(self.is_other[bo].any()), bool((go == self.table).any()), True
 
+    def hand_holds_target(self) -> bool:
+        """Any hand geom (fingers, pads, housing) in contact with the target."""
+        g1, g2 = self.pairs()
+        if len(g1) == 0:
+            return False
+        b1, b2 = self.m.geom_bodyid[g1], self.m.geom_bodyid[g2]
+        return bool(((self.is_hand[g1] & (b2 == self.target)) | (self.is_hand[g2] & (b1 == self.target))).any())
+
     def target_force(self) -> float:
         """Largest summed normal force (N) between the target and any one other body.
 
@@ -233,7 +241,7 @@ def verify_grasp(rig: Rig, state: np.ndarray, target: str, position, yaw: float,
             contact_width = rig.opening()
     if unstable():
         return result(False, "sim_error", contact_width, 0.0)
-    if not con.hand_touching()[0]:
+    if not con.hand_holds_target():
         # The hand does not touch the target at all: nothing will lift it.  (One finger
         # is enough to keep going: a hooked object can come up without a squeeze.)
         return result(False, "damage" if (check_force and peak > fragility) else "miss", contact_width, 0.0)
@@ -261,7 +269,9 @@ def verify_grasp(rig: Rig, state: np.ndarray, target: str, position, yaw: float,
     other_rise = float(np.max(d.xpos[con.others, 2] - z0_others)) if len(con.others) else 0.0
     if check_force and peak > fragility:
         status = "damage"
-    elif height < cfg.success_height:
+    elif height < cfg.success_height or not con.hand_holds_target():
+        # up there AND touching the hand, the cell's rule: an object lying on top of the
+        # hand or of another lifted object is not held
         status = "drop"
     elif other_rise > cfg.max_other_rise:
         status = "multi"
