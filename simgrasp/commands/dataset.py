@@ -19,7 +19,8 @@ def register(subparsers) -> None:
                               description=__doc__.splitlines()[0],
                               formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__.split("\n", 1)[1])
     sub = p.add_subparsers(dest="dataset_command", metavar="ACTION")
-    g = sub.add_parser("generate", help="generate (or resume) a dataset", description=__doc__.splitlines()[0])
+    g = sub.add_parser("generate", help="generate (or resume) a dataset", description=__doc__.splitlines()[0],
+                       formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__.split("\n", 1)[1])
     g.add_argument("--out", required=True, help="output folder (created; an existing one is resumed)")
     g.add_argument("--scenes", type=int, required=True, help="number of scenes")
     g.add_argument("--seed", type=int, default=0, help="run seed (default 0)")
@@ -27,7 +28,8 @@ def register(subparsers) -> None:
     g.add_argument("--noise", dest="noise", action="store_true", default=True,
                    help="also write noisy stereo depth (default)")
     g.add_argument("--no-noise", dest="noise", action="store_false", help="perfect depth only")
-    g.add_argument("--candidates", type=int, default=None, help="candidate grasps per scene (default: the config's)")
+    g.add_argument("--candidates", type=int, default=None, help="candidate grasps per scene (default: GenerateConfig.candidates_per_scene, "
+                        "recorded in manifest.json)")
     g.add_argument("--objects", default="procedural",
                    help="object source: 'procedural' (the seed's stream, default) or a trainable set / folder")
     g.add_argument("--no-progress", action="store_true", help="no progress bar")
