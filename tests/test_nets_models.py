@@ -20,11 +20,13 @@ def _run(cfg: ModelConfig, size: int, batch: int = 2) -> dict:
 @pytest.mark.parametrize("name", MODELS)
 @pytest.mark.parametrize("mode", list(INPUT_CHANNELS))
 def test_shapes_and_ranges(name, mode):
-    out = _run(ModelConfig(name=name, input_mode=mode), 64)
-    assert set(out) == set(MAP_NAMES)
-    for k, v in out.items():
-        assert v.shape == (2, 1, 64, 64), (k, v.shape)
-        assert torch.isfinite(v).all()
+    for heads in ("linear", "bounded"):
+        out = _run(ModelConfig(name=name, input_mode=mode, heads=heads), 64)
+        assert set(out) == set(MAP_NAMES)
+        for k, v in out.items():
+            assert v.shape == (2, 1, 64, 64), (k, v.shape)
+            assert torch.isfinite(v).all()
+    # bounded heads: each map in its target range
     assert out["q"].min() >= 0 and out["q"].max() <= 1
     assert out["width"].min() >= 0 and out["width"].max() <= 1
     assert out["cos"].abs().max() <= 1 and out["sin"].abs().max() <= 1
@@ -50,7 +52,7 @@ def test_ablation_variants_add_modules():
 
 def test_linear_heads_are_the_bounded_ones_before_squashing_and_published_sizes():
     lin = _run(ModelConfig(name="grconvnet", input_mode="rgbd", heads="linear"), 64)
-    bnd = _run(ModelConfig(name="grconvnet", input_mode="rgbd"), 64)  # same seed, same weights
+    bnd = _run(ModelConfig(name="grconvnet", input_mode="rgbd", heads="bounded"), 64)  # same seed and weights
     assert torch.allclose(bnd["q"], torch.sigmoid(lin["q"]), atol=1e-6)
     assert torch.allclose(bnd["sin"], torch.tanh(lin["sin"]), atol=1e-6)
     # published parameter counts (FACTS.md): GR-ConvNet ~1.9 M (RGB-D, c=32), GG-CNN ~62 k (depth)

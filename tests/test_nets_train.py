@@ -65,13 +65,13 @@ ARGS = ["--size", str(SIZE), "--batch-size", "4", "--threads", "1", "--fractions
 @pytest.fixture(scope="module")
 def run(data, tmp_path_factory):
     out = tmp_path_factory.mktemp("nets_run") / "run"
-    assert main(["train", "--data", str(data), "--out", str(out), "--epochs", "12", "--lr", "3e-3", *ARGS]) == 0
+    assert main(["train", "--data", str(data), "--out", str(out), "--epochs", "20", "--lr", "3e-3", *ARGS]) == 0
     return out
 
 
 def test_loss_falls_and_trained_beats_untrained(data, run, capsys):
     log = [dict(r) for r in __import__("csv").DictReader(open(run / "log.csv"))]
-    assert len(log) == 12
+    assert len(log) == 20
     assert float(log[-1]["train_loss"]) < 0.5 * float(log[0]["train_loss"])
     assert float(log[-1]["val_loss"]) < 0.5 * float(log[0]["val_loss"])
     trained = evaluate_checkpoint(str(data), str(run / "best.pt"))

@@ -20,8 +20,8 @@ def register(sub) -> None:
     p.add_argument("--input", default="rgbd", choices=["rgb", "d", "rgbd"], help="input mode (default rgbd)")
     p.add_argument("--variant", default=None, choices=["baseline", "residual", "inception", "full"],
                    help="EDINet ablation variant (paper table 1; default full)")
-    p.add_argument("--heads", default="bounded", choices=["bounded", "linear"],
-                   help="output heads: bounded (sigmoid Q/width, tanh cos/sin) or linear (as published)")
+    p.add_argument("--heads", default="linear", choices=["linear", "bounded"],
+                   help="output heads: linear (as published, default) or bounded (sigmoid Q/width, tanh cos/sin)")
     p.add_argument("--size", type=int, default=224, help="network input size, px (default 224)")
     p.add_argument("--epochs", type=int, default=20, help="epochs (default 20; the paper trains 110 on a GPU)")
     p.add_argument("--batch-size", type=int, default=8)
@@ -37,6 +37,8 @@ def register(sub) -> None:
     p.add_argument("--width-scale", type=float, default=None, help="opening width (network px) mapped to 1.0 "
                    "in the width map (default size/2)")
     p.add_argument("--q-loss", default="smooth_l1", choices=["smooth_l1", "bce"])
+    p.add_argument("--loss-mask", default="all", choices=["all", "region"],
+                   help="pixels of the angle/width losses: all (default, as GG-CNN/GR-ConvNet) or grasp regions")
     p.add_argument("--no-augment", action="store_true", help="no augmentation of the training fold")
     p.add_argument("--workers", type=int, default=0, help="DataLoader workers (default 0)")
     p.add_argument("--threads", type=int, default=2, help="torch threads (default 2)")
@@ -68,7 +70,7 @@ def run(args: argparse.Namespace) -> int:
     cfg = TrainConfig(data=args.data, out=args.out, model=args.model, input_mode=args.input, variant=args.variant,
                       heads=args.heads, size=args.size, epochs=args.epochs, batch_size=args.batch_size, lr=args.lr,
                       lr_step=args.lr_step, seed=args.seed, split=args.split, fractions=fractions,
-                      augment=not args.no_augment, q_loss=args.q_loss, depth=args.depth,
+                      augment=not args.no_augment, q_loss=args.q_loss, loss_mask=args.loss_mask, depth=args.depth,
                       object_map=args.object_map, width_scale=args.width_scale, workers=args.workers,
                       threads=args.threads)
     command = _command_line(args)

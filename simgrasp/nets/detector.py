@@ -113,6 +113,8 @@ class Detector:
         """Decode item ``b`` of a batch of maps; in source pixels when ``prep`` is given, else network pixels."""
         gs = decode(maps["q"][b], maps["cos"][b], maps["sin"][b], maps["width"][b], self.cfg.width_scale,
                     n_grasps=n, **self.decode_kw)
+        for g in gs:  # linear heads are not bounded; Grasp.quality is in [0, 1]
+            g.quality = min(max(g.quality, 0.0), 1.0)
         return gs if prep is None else [prep.grasp_to_source(g) for g in gs]
 
     def __call__(self, rgb: np.ndarray | None, depth: np.ndarray | None, K: np.ndarray | None = None,

@@ -63,7 +63,7 @@ class EDINet(nn.Module):
         base: int = 16,
         variant: str = "full",
         n_res: int = 1,
-        heads: str = "bounded",
+        heads: str = "linear",
     ):
         super().__init__()
         if variant not in VARIANTS:

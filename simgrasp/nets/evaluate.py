@@ -49,7 +49,8 @@ class EvalResult:
 
 
 def evaluate_net(net: nn.Module, dataset: GraspDataset, decode_kw: dict | None = None, batch_size: int = 8,
-                 with_loss: bool = False, q_loss: str = "smooth_l1", thresholds=THRESHOLDS,
+                 with_loss: bool = False, q_loss: str = "smooth_l1", loss_mask: str = "all",
+                 thresholds=THRESHOLDS,
                  angle_deg: float = 30.0) -> EvalResult:
     """Accuracy (and mean loss) of ``net`` on every item of ``dataset`` (which must not augment)."""
     if dataset.augment:
@@ -63,7 +64,7 @@ def evaluate_net(net: nn.Module, dataset: GraspDataset, decode_kw: dict | None =
         for batch in loader:
             out = net(batch["x"])
             if with_loss:
-                loss, _ = grasp_loss(out, batch, q_loss)
+                loss, _ = grasp_loss(out, batch, q_loss, loss_mask)
                 losses.append(float(loss))
                 weights.append(len(batch["x"]))
             maps = {k: v.numpy() for k, v in out.items()}

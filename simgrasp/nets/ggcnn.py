@@ -6,8 +6,8 @@ about 62 k parameters.  Published for depth (one channel) at 300x300; here any
 input mode works (``in_channels``).  The stack reproduces its input size
 exactly only at 300 px; at other sizes the output is cropped/padded at the
 bottom-right to the input size (:func:`simgrasp.nets.blocks.fit_to`).
-The published heads are linear (``heads="linear"``); the default ``bounded``
-heads squash them into the target ranges (see :mod:`simgrasp.nets.blocks`).
+The heads are linear as published (``heads="bounded"`` squashes them, see
+:mod:`simgrasp.nets.blocks`).
 """
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ from simgrasp.nets.blocks import GraspHeads, fit_to
 
 
 class GGCNN(nn.Module):
-    def __init__(self, in_channels: int = 1, heads: str = "bounded"):
+    def __init__(self, in_channels: int = 1, heads: str = "linear"):
         super().__init__()
         self.conv1 = nn.Conv2d(in_channels, 32, 9, stride=3, padding=3)
         self.conv2 = nn.Conv2d(32, 16, 5, stride=2, padding=2)

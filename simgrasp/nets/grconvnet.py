@@ -3,10 +3,9 @@
 9x9 conv (c = 32 channels), two stride-2 4x4 convs (2c, 4c), five residual
 blocks at 4c = 128 channels, three transposed convs back to full resolution,
 four 2x2 conv heads; BN + ReLU after every conv but the last transposed one;
-about 1.9 M parameters at c = 32, RGB-D.  The published heads are linear
-(``heads="linear"``); the default ``bounded`` heads squash them into the target
-ranges (see :mod:`simgrasp.nets.blocks`).  Sizes that are not multiples of 4
-are cropped/padded back to the input size.
+about 1.9 M parameters at c = 32, RGB-D.  The heads are linear as published
+(``heads="bounded"`` squashes them, see :mod:`simgrasp.nets.blocks`).  Sizes
+that are not multiples of 4 are cropped/padded back to the input size.
 """
 from __future__ import annotations
 
@@ -18,7 +17,7 @@ from simgrasp.nets.blocks import GraspHeads, ResidualBlock, fit_to
 
 
 class GRConvNet(nn.Module):
-    def __init__(self, in_channels: int = 4, base: int = 32, n_res: int = 5, heads: str = "bounded"):
+    def __init__(self, in_channels: int = 4, base: int = 32, n_res: int = 5, heads: str = "linear"):
         super().__init__()
         c = base
         self.conv1 = nn.Conv2d(in_channels, c, 9, stride=1, padding=4)

@@ -24,8 +24,8 @@ class ModelConfig:
     ``variant`` is EDINet's ablation switch (``baseline | residual |
     inception | full``, see :mod:`simgrasp.nets.edinet`); ``base`` its base
     channel count (EDINet 16, GR-ConvNet 32; GG-CNN has fixed widths);
-    ``heads``: ``bounded`` (sigmoid/tanh outputs) or ``linear`` (published
-    baselines).
+    ``heads``: ``linear`` (as published, default) or ``bounded``
+    (sigmoid/tanh outputs), see :mod:`simgrasp.nets.blocks`.
     """
 
     name: str = "edinet"
@@ -33,7 +33,7 @@ class ModelConfig:
     variant: str | None = None
     base: int | None = None
     n_res: int | None = None
-    heads: str = "bounded"
+    heads: str = "linear"
     extra: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:

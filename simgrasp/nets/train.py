@@ -35,7 +35,7 @@ from torch.utils.data import DataLoader
 
 from simgrasp.errors import SimgraspError
 from simgrasp.nets.checkpoint import Checkpoint, load_checkpoint, save_checkpoint
-from simgrasp.nets.losses import Q_LOSSES, grasp_loss
+from simgrasp.nets.losses import MASKS, Q_LOSSES, grasp_loss
 from simgrasp.nets.registry import ModelConfig, build_model
 
 LOG_FIELDS = ["epoch", "lr", "train_loss", "train_q", "train_cos", "train_sin", "train_width", "val_loss",
@@ -51,7 +51,7 @@ class TrainConfig:
     model: str = "edinet"
     input_mode: str = "rgbd"
     variant: str | None = None
-    heads: str = "bounded"  # bounded (sigmoid/tanh) | linear (published GG-CNN / GR-ConvNet)
+    heads: str = "linear"  # linear (published GG-CNN / GR-ConvNet) | bounded (sigmoid/tanh)
     size: int = 224
     epochs: int = 20
     batch_size: int = 8
@@ -63,6 +63,7 @@ class TrainConfig:
     fractions: tuple[float, float, float] = (0.8, 0.1, 0.1)
     augment: bool = True
     q_loss: str = "smooth_l1"
+    loss_mask: str = "all"  # pixels of the angle/width losses: all | region (see simgrasp.nets.losses)
     depth: str | None = None  # reader's depth: Jacquard perfect|stereo, Cornell auto|tiff|pcd; None: its default
     object_map: str | None = None  # Cornell only: image -> object file for object-wise splits
     width_scale: float | None = None  # None -> size / 2 (PreprocessConfig's default)
@@ -79,6 +80,8 @@ class TrainConfig:
             self.lr_step = max(self.epochs // 2, 1)
         if self.q_loss not in Q_LOSSES:
             raise SimgraspError(f"q_loss must be one of {Q_LOSSES}, got {self.q_loss!r}")
+        if self.loss_mask not in MASKS:
+            raise SimgraspError(f"loss_mask must be one of {MASKS}, got {self.loss_mask!r}")
         if self.split not in ("image", "object"):
             raise SimgraspError(f"--split must be 'image' or 'object', got {self.split!r}")
 
@@ -224,7 +227,8 @@ def train(cfg: TrainConfig, resume: bool = False, progress: bool = True, command
         "torch": str(torch.__version__),
     }
     base = dict(model=model_cfg, input_size=cfg.size, preprocess=pre.to_dict(),
-                target={"region_frac": pre.region_frac, "width_scale": pre.width_scale, "q_loss": cfg.q_loss},
+                target={"region_frac": pre.region_frac, "width_scale": pre.width_scale, "q_loss": cfg.q_loss,
+                        "loss_mask": cfg.loss_mask},
                 decode=_decode_defaults())
 
     bar = None
@@ -243,7 +247,7 @@ def train(cfg: TrainConfig, resume: bool = False, progress: bool = True, command
             sums, n = {"loss": 0.0, "q": 0.0, "cos": 0.0, "sin": 0.0, "width": 0.0}, 0
             for batch in loader:
                 pred = net(batch["x"])
-                loss, parts = grasp_loss(pred, batch, cfg.q_loss)
+                loss, parts = grasp_loss(pred, batch, cfg.q_loss, cfg.loss_mask)
                 opt.zero_grad(set_to_none=True)
                 loss.backward()
                 opt.step()
@@ -258,7 +262,7 @@ def train(cfg: TrainConfig, resume: bool = False, progress: bool = True, command
             lr = opt.param_groups[0]["lr"]
             sched.step()
             val = evaluate_net(net, val_ds, base["decode"], batch_size=cfg.batch_size, with_loss=True,
-                               q_loss=cfg.q_loss)
+                               q_loss=cfg.q_loss, loss_mask=cfg.loss_mask)
             acc = val.accuracy[0.25]
             improved = acc > best_acc or (acc == best_acc and val.loss < best_loss)
             if improved:
