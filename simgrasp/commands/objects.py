@@ -48,6 +48,7 @@ def register(subparsers) -> None:
     q.add_argument("--friction", type=float, default=0.8, help="sliding friction (default 0.8)")
     q.add_argument("--threshold", type=float, default=0.05, help="CoACD concavity threshold (default 0.05)")
     q.add_argument("--max-hulls", type=int, default=24, help="at most this many convex parts (default 24; -1 = no limit)")
+    q.add_argument("--timeout", type=float, default=600.0, help="seconds of CoACD before giving up (default 600)")
     q.add_argument("--out", default=None, metavar="DIR", help="object-set folder to write to (default data/objects)")
     q.add_argument("--json", action="store_true", help="print the resulting entry as JSON")
     q.set_defaults(func=run_import)
@@ -119,7 +120,7 @@ def run_import(args) -> int:
 
     r = import_mesh(args.path, args.name, scale=args.scale, mass=args.mass, density=args.density,
                     fragility=args.fragility, friction=args.friction, threshold=args.threshold,
-                    max_hulls=args.max_hulls, out=args.out)
+                    max_hulls=args.max_hulls, out=args.out, timeout=args.timeout)
     if args.json:
         print(json.dumps({**describe(r.spec), "path": str(r.path), "cached": r.cached, "seconds": round(r.seconds, 3)}))
     else:

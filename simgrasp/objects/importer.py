@@ -11,7 +11,8 @@
 4. simplify meshes above :data:`MAX_FACES` faces (vertex clustering) so that
    CoACD stays within seconds to a minute;
 5. decompose with CoACD (``threshold`` 0.05 by default; a mesh that is already
-   convex becomes one hull and skips CoACD);
+   convex becomes one hull and skips CoACD) in a child process with a time
+   limit (CoACD's run time is erratic: see :mod:`.decompose`);
 6. cache the result by content hash (file bytes + every setting) under
    ``$SIMGRASP_CACHE`` (default ``~/.cache/simgrasp``), so importing the
    same file again is instant;
@@ -48,6 +49,7 @@ DEFAULT_DENSITY = 500.0  # kg/m^3, a typical household object with air inside
 DEFAULT_THRESHOLD = 0.05
 DEFAULT_MAX_HULLS = 24
 CACHE_VERSION = 1
+DEFAULT_TIMEOUT = 600.0  # s of CoACD before giving up (FACTS.md: a 16k-face scan takes ~110 s)
 
 
 @dataclass
@@ -174,7 +176,7 @@ def _main_colour(mesh) -> tuple[float, float, float, float] | None:
     return None
 
 
-def _decompose(mesh, threshold: float, max_hulls: int) -> list[Part]:
+def _decompose(mesh, threshold: float, max_hulls: int, timeout: float) -> list[Part]:
     from simgrasp.objects.decompose import coacd_parts
     from simgrasp.objects.geometry import hull_part
 
@@ -183,7 +185,7 @@ def _decompose(mesh, threshold: float, max_hulls: int) -> list[Part]:
     # CoACD's voxel remeshing (50 voxels across) is slow (minutes for a mug) and
     # erases thin walls; a watertight mesh does not need it, a leaky one does.
     return coacd_parts(mesh, threshold=threshold, max_convex_hull=max_hulls,
-                       preprocess="off" if mesh.is_watertight else "on")
+                       preprocess="off" if mesh.is_watertight else "on", timeout=timeout)
 
 
 def import_mesh(
@@ -198,6 +200,7 @@ def import_mesh(
     max_hulls: int = DEFAULT_MAX_HULLS,
     out: str | Path | None = None,
     rgba: tuple[float, float, float, float] | None = None,
+    timeout: float = DEFAULT_TIMEOUT,
 ) -> ImportResult:
     """Import a mesh file as an object and write it to ``out`` (an object-set folder)."""
     t0 = time.perf_counter()
@@ -238,8 +241,11 @@ def import_mesh(
         mesh.apply_translation(-mesh.bounds.mean(axis=0))
         work = simplify(mesh)
         try:
-            parts = _decompose(work, threshold, max_hulls)
-        except ValueError as exc:
+            parts = _decompose(work, threshold, max_hulls, timeout)
+        except TimeoutError as exc:
+            raise SimgraspError(f"{path}: {exc}; try a larger --threshold (e.g. 0.1), fewer --max-hulls "
+                                f"or a longer --timeout") from None
+        except (ValueError, RuntimeError) as exc:
             raise SimgraspError(f"{path}: convex decomposition failed: {exc}") from None
         from scipy.spatial import ConvexHull
 

@@ -101,7 +101,8 @@ def _extrusion(rng) -> list[Part]:
     parts = []
     for i in range(m):
         tri = np.array([[0.0, 0.0], poly[i], poly[(i + 1) % m]])
-        if abs(np.cross(tri[1] - tri[0], tri[2] - tri[0])) < 1e-6:
+        (ax, ay), (bx, by) = tri[1] - tri[0], tri[2] - tri[0]
+        if abs(ax * by - ay * bx) < 1e-6:  # degenerate sliver
             continue
         parts.append(Part("mesh", vertices=G.prism_points(tri, 0.0, h)))
     return parts

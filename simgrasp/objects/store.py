@@ -125,24 +125,23 @@ def load_object(path: str | Path) -> ObjectSpec:
         raise SimgraspError(f"malformed object file {path}: {exc!r}") from None
 
 
-def is_object_file(path: Path) -> bool:
-    """True for a ``*.json`` whose content declares the object format (cheap prefix check)."""
-    if path.suffix != ".json" or not path.is_file():
-        return False
-    try:
-        with open(path) as f:
-            head = f.read(200)
-    except OSError:
-        return False
-    return FORMAT in head
-
-
 def load_folder(folder: str | Path) -> list[ObjectSpec]:
-    """All objects stored in ``folder``, sorted by name; SimgraspError if none or missing."""
+    """All objects stored in ``folder``, sorted by name; SimgraspError if none, missing or malformed.
+
+    JSON files of another kind (no ``format`` key of ours) are skipped; a
+    ``.json`` that does not parse is an error, not silently ignored.
+    """
     folder = Path(folder)
     if not folder.is_dir():
         raise SimgraspError(f"object folder {folder} does not exist")
-    objs = [load_object(p) for p in sorted(folder.glob("*.json")) if is_object_file(p)]
+    objs = []
+    for p in sorted(folder.glob("*.json")):
+        try:
+            doc = json.loads(p.read_text())
+        except (OSError, ValueError) as exc:
+            raise SimgraspError(f"cannot read object file {p}: {exc}") from None
+        if isinstance(doc, dict) and doc.get("format") == FORMAT:
+            objs.append(load_object(p))
     if not objs:
         raise SimgraspError(f"object folder {folder} holds no simgrasp objects (*.json, format {FORMAT})")
     return objs

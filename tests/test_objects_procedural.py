@@ -1,0 +1,65 @@
+"""Procedural training objects: deterministic per seed, graspable sizes, disjoint from household50."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from simgrasp.errors import SimgraspError
+from simgrasp.objects import procedural
+from simgrasp.objects.geometry import min_width_xy
+from simgrasp.objects.household import NAMES
+from simgrasp.objects.library import load_object_set, require_trainable
+from simgrasp.objects.mjcf import object_vertices
+
+
+def _fingerprint(o):
+    return (o.name, o.mass, o.friction, o.fragility, o.rgba, object_vertices(o).round(9).tobytes())
+
+
+def test_deterministic_per_seed():
+    a, b = procedural.sample(7, 20), procedural.sample(7, 20)
+    assert [_fingerprint(x) for x in a] == [_fingerprint(x) for x in b]
+    # object i depends only on (seed, i)
+    assert [_fingerprint(x) for x in procedural.sample(7, 5, start=3)] == [_fingerprint(x) for x in a[3:8]]
+    c = procedural.sample(8, 20)
+    assert all(_fingerprint(x)[1:] != _fingerprint(y)[1:] for x, y in zip(a, c))
+    g1, g2 = procedural.sample(np.random.default_rng(1), 3), procedural.sample(np.random.default_rng(1), 3)
+    assert [_fingerprint(x) for x in g1] == [_fingerprint(x) for x in g2]
+
+
+def test_sizes_families_and_properties():
+    objs = procedural.sample(0, 150)
+    assert {o.meta["family"] for o in objs} == set(procedural.FAMILIES)
+    for o in objs:
+        v = object_vertices(o)
+        assert min_width_xy(v) <= procedural.MAX_GRASP_WIDTH + 1e-9, o.name
+        assert np.ptp(v, axis=0).max() <= procedural.MAX_EXTENT + 1e-9
+        assert np.allclose((v.min(0) + v.max(0)) / 2, 0, atol=1e-9)  # bbox centred, like every object
+        assert procedural.MASS[0] <= o.mass <= procedural.MASS[1]
+        assert procedural.FRICTION[0] <= o.friction <= procedural.FRICTION[1]
+    assert len({o.rgba for o in objs}) == len(objs)
+    assert 0 < sum(o.fragility is not None for o in objs) < len(objs)
+
+
+def test_disjoint_from_household_and_trainable():
+    objs = load_object_set("procedural:3:40")
+    assert len(objs) == 40
+    assert not {o.name for o in objs} & set(NAMES)
+    assert all(o.name.startswith(procedural.PREFIX) for o in objs)
+    assert all(not n.startswith(procedural.PREFIX) for n in NAMES)
+    assert require_trainable(objs) == objs
+    with pytest.raises(SimgraspError, match="procedural"):
+        load_object_set("procedural:x")
+
+
+def test_procedural_object_rests_in_cell():
+    from simgrasp.objects.placement import place_single
+    from simgrasp.simulation import Cell
+
+    objs = procedural.sample(5, 6)
+    cell = Cell(objs)
+    rng = np.random.default_rng(0)
+    for o in objs:
+        cell.reset()
+        rec = place_single(cell, o.name, rng)  # a random stable pose of its hull
+        assert rec.settled and cell.in_workspace(o.name) and cell.bottom_height(o.name) > -1e-3, o.name
