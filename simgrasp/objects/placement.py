@@ -72,7 +72,9 @@ class DumpRecord:
     poses: dict[str, list[list[float]]]  # name -> [pos, quat] of objects left on the table
     n_out_of_workspace: int
     out_of_workspace: list[str]
-    settled: bool  # both phases came to rest before their timeouts
+    settled: bool  # the final pile came to rest (every speed < 0.01 m/s) before its timeout
+    box_settled: bool  # the pile in the box came to rest before the box was removed (a ball
+    # rolling between the walls can keep it moving; the box is removed at the timeout anyway)
     settle_time_box: float  # simulated s, in the box
     settle_time_pile: float  # simulated s, after the box is removed
     wall_time: float  # s, the whole dump
@@ -329,5 +331,5 @@ def dump_clutter(cell, names: Sequence[str], rng: np.random.Generator, remove_ou
         p, q = cell.object_pose(n)
         rec[n] = [p.tolist(), q.tolist()]
     return DumpRecord(names=names, poses=rec, n_out_of_workspace=len(out), out_of_workspace=out,
-                      settled=bool(settled_box and settled_pile), settle_time_box=round(t_box, 4),
+                      settled=bool(settled_pile), box_settled=bool(settled_box), settle_time_box=round(t_box, 4),
                       settle_time_pile=round(t_pile, 4), wall_time=time.perf_counter() - t_wall)
