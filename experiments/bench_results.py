@@ -51,7 +51,11 @@ def main() -> int:
     if a.list or not a.names:
         print("\n".join(f"{k}: simgrasp bench {' '.join(v)}" for k, v in exps.items()))
         return 0
+    import os
+
     from simgrasp.cli import main as cli
+
+    os.chdir(ROOT)  # relative paths in the configs (examples/...) are relative to the checkout
 
     for name in a.names:
         if name not in exps:

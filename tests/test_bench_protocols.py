@@ -184,7 +184,7 @@ def test_mu_sweep_grasps_the_same_scenes_at_every_mu(tmp_path):
     assert [r["seed"] for r in recs[:2]] == [r["seed"] for r in recs[2:]]  # paired scenes
     for a, b in zip(recs[:2], recs[2:]):
         assert b["grasp"]["width_open"] == a["grasp"]["width_open"]
-        assert abs(b["grasp"]["width_close"] - 2.5 * a["grasp"]["width_close"]) < 1e-9  # w_c = mu * w_o
+        assert abs(b["grasp"]["width_close"] - 2.5 * a["grasp"]["width_close"]) < 1e-5  # w_c = mu * w_o (records keep 6 digits)
     s = json.loads((run / "summary.json").read_text())
     assert sorted(s["per_mu"]) == ["0.2", "0.5"] and s["per_mu"]["0.2"]["trials"] == 2
     assert (run / "plots" / "mu_sweep.png").is_file()

@@ -107,6 +107,17 @@ def picture_wanted(seed: int, success: bool, params: dict) -> bool:
     return u < rate
 
 
+def rounded(x: Any, digits: int = 6) -> Any:
+    """``x`` with every float rounded (micrometres, micro-newtons): smaller trials.jsonl, same meaning."""
+    if isinstance(x, float):
+        return round(x, digits) if np.isfinite(x) else None
+    if isinstance(x, dict):
+        return {k: rounded(v, digits) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [rounded(v, digits) for v in x]
+    return x
+
+
 def attempt(ctx: WorkerContext, cell: Any, target: str | None, seed: int, pic_id: str) -> dict:
     """Observe, plan, execute the best grasp; one JSON-ready record.
 
@@ -140,4 +151,4 @@ def attempt(ctx: WorkerContext, cell: Any, target: str | None, seed: int, pic_id
         from simgrasp.bench.pictures import save_observation
 
         rec["picture"] = save_observation(ctx.pictures / f"{safe_name(pic_id)}.obs.png", obs.rgb, ig)
-    return rec
+    return rounded(rec)

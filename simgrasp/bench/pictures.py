@@ -88,5 +88,5 @@ def render_picture(obs_png: Path, grasp: dict, box: list[int], out_png: Path, ca
         cv2.putText(band, caption[:60], (6, 20), cv2.FONT_HERSHEY_SIMPLEX, 0.55, (0, 0, 0), 1, cv2.LINE_AA)
         img = np.vstack([img, band])
     out_png.parent.mkdir(parents=True, exist_ok=True)
-    cv2.imwrite(str(out_png), cv2.cvtColor(img, cv2.COLOR_RGB2BGR))
+    cv2.imwrite(str(out_png), cv2.cvtColor(img, cv2.COLOR_RGB2BGR), [cv2.IMWRITE_PNG_COMPRESSION, 9])
     return out_png

@@ -14,8 +14,8 @@ from simgrasp.bench.runner import read_results
 from simgrasp.errors import SimgraspError
 
 #: Pictures shown in a report: failures first, then successes.
-MAX_FAILURE_PICTURES = 4
-MAX_SUCCESS_PICTURES = 4
+MAX_FAILURE_PICTURES = 3
+MAX_SUCCESS_PICTURES = 3
 
 
 def _pct(num: int, den: int) -> str:
