@@ -51,6 +51,8 @@ def run(args: argparse.Namespace) -> int:
         name, sep, path = item.partition("=")
         if not sep or name not in MODELS:
             raise SimgraspError(f"--checkpoint must be MODEL=FILE with MODEL in {', '.join(MODELS)}, got {item!r}")
+        if name not in models:
+            raise SimgraspError(f"--checkpoint {item!r}: {name} is not in --models {args.models}")
         ckpts[name] = path
     res = run_latency(models, args.input, args.size, args.repeats, args.variant, ckpts,
                       channels_last=not args.no_channels_last, fold_bn=not args.no_fold_bn, compile=args.compile, threads=args.threads,
