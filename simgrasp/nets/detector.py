@@ -53,12 +53,12 @@ class Detector:
     ``preprocess_cfg``: the config it was trained with; ``decode_kw``: extra
     arguments of :func:`simgrasp.grasp.decode.decode` (``sigma``,
     ``min_distance``, ``threshold``, ``mu``, ``jaw_ratio``).
-    ``channels_last``: NHWC memory layout (faster on CPU); ``fold_bn``: fold
-    batch norms into the preceding convs (same outputs, fewer passes over
-    memory); ``compile``:
-    ``torch.compile`` the network (about 30 s to compile here, a gain within
-    noise -- off by default).  ``threads``: torch intra-op threads (None:
-    leave torch's setting).
+    ``channels_last``: NHWC memory layout (about 2x faster forward on this
+    CPU); ``fold_bn``: fold batch norms into the preceding convs (same
+    outputs, about 15% faster EDINet forward); ``compile``: ``torch.compile``
+    the network (about 30 s to compile here, a gain within noise -- off by
+    default).  ``threads``: torch intra-op threads (None: leave torch's
+    setting; on a loaded machine 1 thread per process is much faster than 2).
     """
 
     def __init__(self, net: nn.Module, preprocess_cfg: PreprocessConfig, decode_kw: dict | None = None,
@@ -82,7 +82,7 @@ class Detector:
         self._forward = torch.compile(net) if compile else net
 
     @classmethod
-    def from_checkpoint(cls, path: str | Path, **kw) -> "Detector":
+    def from_checkpoint(cls, path: str | Path | Checkpoint, **kw) -> "Detector":
         """A detector from a checkpoint file (SimgraspError when missing or not a simgrasp checkpoint)."""
         ck = path if isinstance(path, Checkpoint) else load_checkpoint(path)
         return cls(ck.build(), PreprocessConfig.from_dict(ck.preprocess), ck.decode, model_config=ck.model, **kw)
