@@ -142,28 +142,44 @@ def ray_union(hulls: list[Hull], origins: np.ndarray, dirs: np.ndarray):
     t_last = np.full(R, -np.inf)
     n_first = np.zeros((R, 3))
     n_last = np.zeros((R, 3))
-    for h in hulls:
-        denom = d @ h.A.T  # (R, F)
-        num = -(o @ h.A.T + h.b)  # inside half-space i  <=>  denom * t <= num
+    lo_all = np.array([h.points.min(axis=0) for h in hulls]) if hulls else np.zeros((0, 3))
+    hi_all = np.array([h.points.max(axis=0) for h in hulls]) if hulls else np.zeros((0, 3))
+    for h, lo, hi in zip(hulls, lo_all, hi_all):
+        # Bounding-box slab test first: only the rays that reach the box are clipped exactly.
         with np.errstate(divide="ignore", invalid="ignore"):
-            tt = num / denom
-        enter = np.where(denom < 0, tt, -np.inf)
-        leave = np.where(denom > 0, tt, np.inf)
-        parallel_out = (denom == 0) & (num < 0)
-        t_in = enter.max(axis=1)
-        t_out = leave.min(axis=1)
-        hit = (t_in <= t_out) & ~parallel_out.any(axis=1) & np.isfinite(t_in) & np.isfinite(t_out)
-        i_in, i_out = enter.argmax(axis=1), leave.argmin(axis=1)
-        better_in = hit & (t_in < t_first)
-        t_first[better_in] = t_in[better_in]
-        n_first[better_in] = h.A[i_in[better_in]]
-        better_out = hit & (t_out > t_last)
-        t_last[better_out] = t_out[better_out]
-        n_last[better_out] = h.A[i_out[better_out]]
+            ta, tb = (lo - o) / d, (hi - o) / d
+        inside_slab = (d == 0) & (o >= lo) & (o <= hi)
+        t_near = np.where(d == 0, np.where(inside_slab, -np.inf, np.inf), np.minimum(ta, tb)).max(axis=1)
+        t_far = np.where(d == 0, np.where(inside_slab, np.inf, -np.inf), np.maximum(ta, tb)).min(axis=1)
+        sel = np.flatnonzero(t_near <= t_far + 1e-9)
+        if len(sel) == 0:
+            continue
+        _clip(h, o[sel], d[sel], sel, t_first, n_first, t_last, n_last)
     miss = ~np.isfinite(t_first)
     t_first[miss] = np.nan
     t_last[miss] = np.nan
     return t_first, n_first, t_last, n_last
+
+
+def _clip(h: Hull, o: np.ndarray, d: np.ndarray, idx: np.ndarray, t_first, n_first, t_last, n_last) -> None:
+    """Exact clipping of rays ``idx`` against one convex hull, folded into the running first/last hits."""
+    denom = d @ h.A.T  # (R, F)
+    num = -(o @ h.A.T + h.b)  # inside half-space i  <=>  denom * t <= num
+    with np.errstate(divide="ignore", invalid="ignore"):
+        tt = num / denom
+    enter = np.where(denom < 0, tt, -np.inf)
+    leave = np.where(denom > 0, tt, np.inf)
+    parallel_out = (denom == 0) & (num < 0)
+    t_in = enter.max(axis=1)
+    t_out = leave.min(axis=1)
+    hit = (t_in <= t_out) & ~parallel_out.any(axis=1) & np.isfinite(t_in) & np.isfinite(t_out)
+    i_in, i_out = enter.argmax(axis=1), leave.argmin(axis=1)
+    better_in = hit & (t_in < t_first[idx])
+    t_first[idx[better_in]] = t_in[better_in]
+    n_first[idx[better_in]] = h.A[i_in[better_in]]
+    better_out = hit & (t_out > t_last[idx])
+    t_last[idx[better_out]] = t_out[better_out]
+    n_last[idx[better_out]] = h.A[i_out[better_out]]
 
 
 def sample_surface(hulls: list[Hull], n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
