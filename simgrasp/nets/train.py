@@ -169,6 +169,7 @@ def train(cfg: TrainConfig, resume: bool = False, progress: bool = True, command
     if resume and not last.exists():
         raise SimgraspError(f"--resume: no {last} to resume from")
 
+    model_cfg = ModelConfig(name=cfg.model, input_mode=cfg.input_mode, variant=cfg.variant, heads=cfg.heads)
     reader = open_dataset(cfg.data, cfg.depth, cfg.object_map)
     folds = dataset_split(reader, cfg.split, cfg.fractions, cfg.seed)
     pre_kw = {"mode": cfg.input_mode, "output_size": cfg.size, "width_scale": cfg.width_scale}
@@ -178,7 +179,6 @@ def train(cfg: TrainConfig, resume: bool = False, progress: bool = True, command
     train_ds = GraspDataset(reader, folds["train"], pre, augment=cfg.augment, seed=cfg.seed)
     val_ds = GraspDataset(reader, folds["val"], pre, augment=False)
 
-    model_cfg = ModelConfig(name=cfg.model, input_mode=cfg.input_mode, variant=cfg.variant, heads=cfg.heads)
     torch.manual_seed(cfg.seed)
     net = build_model(model_cfg)
     opt = torch.optim.Adam(net.parameters(), lr=cfg.lr)
