@@ -29,11 +29,11 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 
-def run_generate(out: Path, scenes: int, workers: int, seed: int) -> tuple[float, dict, list[dict]]:
+def run_generate(out: Path, scenes: int, workers: int, seed: int, extra: list[str]) -> tuple[float, dict, list[dict]]:
     shutil.rmtree(out, ignore_errors=True)
     env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
     argv = [sys.executable, "-m", "simgrasp.cli", "dataset", "generate", "--out", str(out), "--scenes", str(scenes),
-            "--seed", str(seed), "--workers", str(workers), "--no-progress"]
+            "--seed", str(seed), "--workers", str(workers), "--no-progress", *extra]
     t0 = time.perf_counter()
     proc = subprocess.run(argv, env=env, capture_output=True, text=True)
     wall = time.perf_counter() - t0
@@ -44,15 +44,21 @@ def run_generate(out: Path, scenes: int, workers: int, seed: int) -> tuple[float
     return wall, manifest, log
 
 
-def check_sleep(out: Path, k: int, seed: int) -> dict:
+def _config(out: Path):
+    from simgrasp.datagen.generate import GenerateConfig
+
+    return GenerateConfig.from_dict(json.loads((out / "manifest.json").read_text())["config"])
+
+
+def check_sleep(out: Path, k: int) -> dict:
     """Replay up to k verified trials without island sleeping; count agreeing outcomes."""
     import numpy as np
 
-    from simgrasp.datagen.generate import GenerateConfig, group_objects
+    from simgrasp.datagen.generate import group_objects
     from simgrasp.datagen.rig import PlacedObject, Rig
     from simgrasp.datagen.verify import verify_grasp
 
-    cfg = GenerateConfig(seed=seed)
+    cfg = _config(out)
     agree = total = 0
     t_sleep = t_awake = 0.0
     disagreements = []
@@ -94,7 +100,7 @@ def check_sleep(out: Path, k: int, seed: int) -> dict:
             "ms_per_trial_awake": round(1000 * t_awake / max(total, 1), 1), "disagreements": disagreements[:10]}
 
 
-def check_cell(out: Path, k: int, seed: int) -> dict:
+def check_cell(out: Path, k: int) -> dict:
     """Execute up to k candidates (labelled ones and rejected ones) with the benchmark's arm cell.
 
     Each one starts from the scene's poses, goes through the benchmark's own
@@ -104,14 +110,14 @@ def check_cell(out: Path, k: int, seed: int) -> dict:
     import numpy as np
 
     from simgrasp.data.jacquard import JacquardReader
-    from simgrasp.datagen.generate import GenerateConfig, group_objects
+    from simgrasp.datagen.generate import group_objects
     from simgrasp.grasp.grasp import Grasp
     from simgrasp.grasp.rect import rect_to_grasp
     from simgrasp.policies.base import apply_width
     from simgrasp.policies.image import DetectorPolicy
     from simgrasp.simulation import Cell
 
-    cfg = GenerateConfig(seed=seed)
+    cfg = _config(out)
     reader = JacquardReader(out)
     pos = {"n": 0, "arm_ok": 0}
     neg = {"n": 0, "arm_ok": 0}
@@ -159,7 +165,10 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--seed", type=int, default=12345, help="a seed no real dataset uses")
     ap.add_argument("--out", default=None, help="keep the generated data here (default: a temp folder)")
-    ap.add_argument("--check-sleep", type=int, default=0, metavar="K")
+    ap.add_argument("--check-sleep", type=int, default=0, metavar="K",
+                    help="replay K verified candidates with and without island sleeping and compare outcomes")
+    ap.add_argument("--sleep", action="store_true", help="generate with island sleeping (dataset generate --sleep)")
+    ap.add_argument("--candidates", type=int, default=None, help="candidates per scene (default: the generator's)")
     ap.add_argument("--check-cell", type=int, default=0, metavar="K",
                     help="execute K candidates with the benchmark's arm cell and compare outcomes")
     ap.add_argument("--checks-only", action="store_true", help="run only the checks on an existing --out dataset")
@@ -178,12 +187,13 @@ def main() -> None:
         man = json.loads((out / "manifest.json").read_text())
         report = {"dataset": str(out)}
         if args.check_sleep:
-            report["sleep_check"] = check_sleep(out, args.check_sleep, man["seed"])
+            report["sleep_check"] = check_sleep(out, args.check_sleep)
         if args.check_cell:
-            report["cell_check"] = check_cell(out, args.check_cell, man["seed"])
+            report["cell_check"] = check_cell(out, args.check_cell)
         print(json.dumps(report, indent=1))
         return
-    wall, man, log = run_generate(out, args.scenes, args.workers, args.seed)
+    extra = (["--sleep"] if args.sleep else []) + (["--candidates", str(args.candidates)] if args.candidates else [])
+    wall, man, log = run_generate(out, args.scenes, args.workers, args.seed, extra)
     tot = man["totals"]
     phases: dict[str, float] = {}
     for r in log:
@@ -198,7 +208,8 @@ def main() -> None:
 
     report = {
         "machine": f"{platform.node()} {os.cpu_count()} cpus, load average {os.getloadavg()[0]:.2f} at the end",
-        "command": f"simgrasp dataset generate --scenes {args.scenes} --workers {args.workers} --seed {args.seed}",
+        "command": f"simgrasp dataset generate --scenes {args.scenes} --workers {args.workers} --seed {args.seed} "
+                   + " ".join(extra),
         "wall_s": round(wall, 1),
         "scenes_per_min": round(60 * args.scenes / wall, 1),
         "verified_candidates_per_min": round(60 * tot["candidates_verified"] / wall, 1),
@@ -219,9 +230,9 @@ def main() -> None:
         "note": "includes worker start-up (imports) once per worker; the machine may be shared",
     }
     if args.check_sleep:
-        report["sleep_check"] = check_sleep(out, args.check_sleep, args.seed)
+        report["sleep_check"] = check_sleep(out, args.check_sleep)
     if args.check_cell:
-        report["cell_check"] = check_cell(out, args.check_cell, args.seed)
+        report["cell_check"] = check_cell(out, args.check_cell)
     print(json.dumps(report, indent=1))
     if args.json:
         Path(args.json).write_text(json.dumps(report, indent=1))

@@ -32,6 +32,9 @@ def register(subparsers) -> None:
                         "recorded in manifest.json)")
     g.add_argument("--objects", default="procedural",
                    help="object source: 'procedural' (the seed's stream, default) or a trainable set / folder")
+    g.add_argument("--sleep", action="store_true",
+                   help="let resting objects sleep in the verification rig: faster in piles, outcomes agree "
+                        "about 98%% of the time with the exact physics (default off)")
     g.add_argument("--no-progress", action="store_true", help="no progress bar")
     g.set_defaults(func=run)
     p.set_defaults(func=lambda args: p.print_help() or 2)
@@ -45,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
 
     if args.workers < 1:
         raise SimgraspError(f"--workers must be at least 1, got {args.workers}")
-    cfg = GenerateConfig(seed=args.seed, noise=args.noise, objects=args.objects)
+    cfg = GenerateConfig(seed=args.seed, noise=args.noise, objects=args.objects, sleep=args.sleep)
     if args.candidates is not None:
         if args.candidates < 1:
             raise SimgraspError(f"--candidates must be at least 1, got {args.candidates}")

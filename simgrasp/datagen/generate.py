@@ -87,7 +87,9 @@ class GenerateConfig:
     verify: VerifyConfig = field(default_factory=VerifyConfig)
     rig_settle_time: float = 0.1
     relabel_tolerance: float = 0.002  # m: a label opening further than this from the tested one is re-verified
-    sleep: bool = True  # MuJoCo island sleeping in the verification rig (see rig.py and bench_datagen.py)
+    # MuJoCo island sleeping in the verification rig: ~1.5x faster in piles, but not the benchmark's
+    # exact physics (bench_datagen.py --check-sleep: 47/48 outcomes agreed), so off by default.
+    sleep: bool = False
 
     def to_dict(self) -> dict:
         d = asdict(self)
