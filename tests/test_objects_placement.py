@@ -13,7 +13,7 @@ from simgrasp.objects.placement import dump_clutter, place_single
 @pytest.fixture(scope="module")
 def pile_objects():
     objs = {o.name: o for o in load_object_set("household50")}
-    return [objs[n] for n in ("mug", "soup_can", "banana", "book", "die", "water_bottle", "egg", "toy_car")]
+    return [objs[n] for n in ("mug", "soup_can", "banana", "pocket_book", "die", "water_bottle", "egg", "toy_car")]
 
 
 def _dump(objs, seed):

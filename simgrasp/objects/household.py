@@ -36,10 +36,12 @@ pear                    40     ripe pear bruising threshold
 apple                   60     apple flesh bruises under ~50-80 N pinch
 ======================  =====  ==============================================
 
-Limit cases for the 8 cm Franka Hand: wide (coffee_can 7.9 cm, tuna_can
-8.6 cm, sticky_notes 7.6 cm, book 13 cm), thin (ruler 3 mm, phone 7.8 mm,
-wrench 8 mm, spatula blade), heavy (wine_bottle 1.3 kg, dumbbell 1.0 kg),
-slippery (soap_bar 0.25, wine_bottle / glass_jar 0.35, phone 0.4).
+Limit cases for the 8 cm Franka Hand: wide (coffee_can 7.9 cm, chips_can
+lid 7.56 cm, sticky_notes and plastic_cup 7.6 cm, tuna_can and pocket_book
+7.4 cm; the bowls, 12 and 15 cm, only by the rim), thin (ruler 3 mm, phone
+7.8 mm, wrench 8 mm, spatula blade 3 mm), heavy (wine_bottle 1.3 kg,
+dumbbell 1.0 kg), slippery (soap_bar 0.25, wine_bottle / glass_jar 0.35,
+phone 0.4).
 """
 from __future__ import annotations
 
@@ -273,8 +275,8 @@ def _battery(decompose):
 
 def _book(decompose):
     cover = _c("1d5fa8")
-    return [_box(0.20, 0.13, 0.002, rgba=cover), _box(0.196, 0.126, 0.026, z0=0.002, x=0.002, rgba=_c("f3ead2")),
-            _box(0.20, 0.13, 0.002, z0=0.028, rgba=cover), _box(0.004, 0.13, 0.030, x=-0.098, rgba=cover)], None
+    return [_box(0.105, 0.074, 0.0015, rgba=cover), _box(0.102, 0.071, 0.017, z0=0.0015, x=0.0015, rgba=_c("f3ead2")),
+            _box(0.105, 0.074, 0.0015, z0=0.0185, rgba=cover), _box(0.003, 0.074, 0.020, x=-0.051, rgba=cover)], None
 
 
 def _remote(decompose):
@@ -375,8 +377,8 @@ DEFS: tuple[HouseholdDef, ...] = (
     HouseholdDef("soup_can", "can", 0.349, 0.5, None, _c("b22222"),
                  _prims(_cyl(0.0335, 0.096, z0=0.003), _cyl(0.032, 0.003, rgba=_c("b8b8b8")),
                         _cyl(0.032, 0.003, z0=0.099, rgba=_c("b8b8b8"))), "YCB 005 tomato soup can"),
-    HouseholdDef("tuna_can", "can", 0.171, 0.5, None, _c("e9c46a"), _prims(_cyl(0.043, 0.033)),
-                 "YCB 007; 8.6 cm wide and 3.3 cm tall: a wide limit case"),
+    HouseholdDef("tuna_can", "can", 0.12, 0.5, None, _c("e9c46a"), _prims(_cyl(0.037, 0.033)),
+                 "small 80 g tuna can: 7.4 cm wide and 3.3 cm tall, low and near the width limit"),
     HouseholdDef("soda_can", "can", 0.37, 0.45, None, _c("1565c0"),
                  _revolved(([(0.026, 0.0), (0.033, 0.008), (0.033, 0.105), (0.027, 0.119), (0.027, 0.122)],
                             None)), "330 ml can, full"),
@@ -384,7 +386,7 @@ DEFS: tuple[HouseholdDef, ...] = (
                  _prims(_cyl(0.0395, 0.13), _cyl(0.0398, 0.012, z0=0.13, rgba=_c("ff8f00"))),
                  "YCB 002 master chef can: 7.9 cm, at the edge of the 8 cm gripper"),
     HouseholdDef("chips_can", "can", 0.205, 0.5, 40.0, _c("e63946"),
-                 _prims(_cyl(0.0375, 0.245), _cyl(0.0385, 0.008, z0=0.245, rgba=_c("f1faee"))), "YCB 001 chips can"),
+                 _prims(_cyl(0.0375, 0.245), _cyl(0.0378, 0.008, z0=0.245, rgba=_c("f1faee"))), "YCB 001 chips can"),
     # --- bottles and jars
     HouseholdDef("water_bottle", "bottle", 0.52, 0.5, None, _c("a8dadc", 0.9),
                  _revolved(([(0.032, 0.0), (0.032, 0.16), (0.022, 0.18), (0.014, 0.195), (0.014, 0.2)], None),
@@ -419,11 +421,11 @@ DEFS: tuple[HouseholdDef, ...] = (
                           (0.028, 0.003), (0.0, 0.003)]), "12 cm plastic bowl"),
     # --- thin-walled cups (fragile)
     HouseholdDef("paper_cup", "cup", 0.012, 0.6, 4.0, _c("f1e3d3"),
-                 _hollow([(0.0, 0.0), (0.0275, 0.0), (0.040, 0.09), (0.038, 0.09), (0.0255, 0.003), (0.0, 0.003)]),
-                 "9 oz paper cup (sim wall 2 mm)"),
+                 _hollow([(0.0, 0.0), (0.025, 0.0), (0.036, 0.076), (0.034, 0.076), (0.023, 0.003), (0.0, 0.003)]),
+                 "6 oz paper cup, 7.2 cm rim (sim wall 2 mm; real 0.4 mm)"),
     HouseholdDef("plastic_cup", "cup", 0.010, 0.5, 3.0, _c("d90429"),
-                 _hollow([(0.0, 0.0), (0.030, 0.0), (0.047, 0.12), (0.045, 0.12), (0.028, 0.003), (0.0, 0.003)]),
-                 "16 oz party cup: 9.4 cm rim, grasp low on the wall"),
+                 _hollow([(0.0, 0.0), (0.027, 0.0), (0.038, 0.095), (0.036, 0.095), (0.025, 0.003), (0.0, 0.003)]),
+                 "9 oz clear plastic cup, 7.6 cm rim: fragile and at the width limit"),
     HouseholdDef("yogurt_cup", "cup", 0.13, 0.5, 15.0, _c("fdf0d5"),
                  _revolved(([(0.029, 0.0), (0.035, 0.072)], None), ([(0.036, 0.072), (0.036, 0.074)], _c("c0c0c0"))),
                  "sealed 125 g yogurt, foil lid"),
@@ -439,7 +441,8 @@ DEFS: tuple[HouseholdDef, ...] = (
                  "masking tape roll, lying flat (a ring: concave)"),
     HouseholdDef("soap_bar", "small", 0.11, 0.25, None, _c("ffafcc"), _soap, "wet soap: slipperiest object"),
     # --- flat items
-    HouseholdDef("book", "flat", 0.35, 0.55, None, _c("1d5fa8"), _book, "paperback lying flat: 13 cm wide limit"),
+    HouseholdDef("pocket_book", "flat", 0.12, 0.55, None, _c("1d5fa8"), _book,
+                 "A7 pocket book lying flat, 7.4 cm wide: flat and at the width limit"),
     HouseholdDef("phone", "flat", 0.17, 0.4, None, _c("30343a"), _phone, "smartphone: thin (7.8 mm) and slippery"),
     HouseholdDef("remote", "flat", 0.12, 0.6, None, _c("2b2b2b"), _remote, "TV remote"),
     HouseholdDef("sponge", "flat", 0.015, 1.2, None, _c("ffd83d"), _sponge, "kitchen sponge with scrub layer"),

@@ -74,7 +74,7 @@ def contact_sheet(objects: Sequence[ObjectSpec], tile: int = 200, cols: int = 10
                         max(1, int(2 * scale)), cv2.LINE_AA)
             # Every tile is framed to its object, so print the size to keep the scale readable.
             b = bounds(o)
-            size = " x ".join(f"{v * 100:.0f}" for v in b[1] - b[0]) + " cm"
+            size = " x ".join(f"{v * 100:.1f}".rstrip("0").rstrip(".") for v in b[1] - b[0]) + " cm"
             cv2.putText(img, size, (4, tile - 8), cv2.FONT_HERSHEY_SIMPLEX, 0.8 * scale, (70, 70, 70),
                         max(1, int(1.5 * scale)), cv2.LINE_AA)
             y, x = divmod(i, cols)
