@@ -68,3 +68,14 @@ def test_detector_returning_junk_is_a_clear_error():
 
     with pytest.raises(SimgraspError, match="must return a list of simgrasp.grasp.Grasp"):
         DetectorPolicy(lambda rgb, depth, K: [(1, 2, 3)], "junk").plan(_Obs(), None)
+
+
+def test_grasps_without_valid_depth_or_finite_values_are_skipped_not_fatal():
+    from simgrasp.policies.image import DetectorPolicy
+
+    obs = _Obs()
+    obs.depth[0:20, 0:20] = 0.0  # a hole in the depth
+    grasps = [Grasp(5, 5, 0.0, 30, 0, quality=0.9), Grasp(float("nan"), 5, 0.0, 30, 0, quality=0.8),
+              Grasp(900, 5, 0.0, 30, 0, quality=0.7), Grasp(320, 240, 0.0, 30, 0, quality=0.1)]
+    (only,) = DetectorPolicy(lambda rgb, depth, K: grasps, "t").plan(obs, None)
+    assert only.quality == 0.1

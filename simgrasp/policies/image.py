@@ -49,7 +49,12 @@ class DetectorPolicy(Policy):
                 raise SimgraspError(
                     f"policy {self.name}: the detector must return a list of simgrasp.grasp.Grasp, got {type(g).__name__}"
                 )
-            wg = to_world(g, obs.depth, obs.camera)
+            if not all(np.isfinite([g.x, g.y, g.angle, g.width_open])):
+                continue  # a non-finite prediction is no grasp
+            try:
+                wg = to_world(g, obs.depth, obs.camera)
+            except SimgraspError:
+                continue  # no valid depth under the centre, or outside the image: not executable
             table_z = getattr(getattr(cell, "workspace", None), "table_z", None)
             if table_z is not None and wg.position[2] < table_z + MIN_TCP_HEIGHT:
                 wg.position = np.array([wg.position[0], wg.position[1], table_z + MIN_TCP_HEIGHT])
