@@ -4,12 +4,14 @@ Goal (issue 6): 3,000 scenes in at most 60 minutes with 2 workers, i.e. about
 2.4 s per scene per worker.  Runs ``simgrasp dataset generate`` on a fresh
 folder with the real defaults (noise on, procedural objects, piles and single
 objects) and reports the rate, the time split per phase and the label
-statistics.  ``--check-sleep K`` also replays K verified candidates without
-MuJoCo's island sleeping (which the generator's rig uses for speed) and
-reports how many outcomes agree.
+statistics.  ``--check-physics K`` replays K verified candidates with every
+object simulated (the generator leaves out-of-reach objects out of a trial,
+optionally lets resting ones sleep) and reports how many outcomes agree;
+``--check-cell K`` executes labels and rejected candidates with the
+benchmark's arm cell and reports the agreement.
 
     python benchmarks/bench_datagen.py                      # 40 scenes, 2 workers
-    python benchmarks/bench_datagen.py --scenes 20 --workers 1 --check-sleep 40
+    python benchmarks/bench_datagen.py --scenes 20 --workers 1 --check-physics 40 --check-cell 40
     python benchmarks/bench_datagen.py --json out.json
 """
 from __future__ import annotations
@@ -50,8 +52,11 @@ def _config(out: Path):
     return GenerateConfig.from_dict(json.loads((out / "manifest.json").read_text())["config"])
 
 
-def check_sleep(out: Path, k: int) -> dict:
-    """Replay up to k verified trials without island sleeping; count agreeing outcomes."""
+def check_physics(out: Path, k: int) -> dict:
+    """Replay up to k verified candidates as the generator ran them (its ``sleep`` and
+    ``isolate_margin``) and with every object simulated, awake; count agreeing outcomes."""
+    from dataclasses import replace
+
     import numpy as np
 
     from simgrasp.datagen.generate import group_objects
@@ -59,8 +64,9 @@ def check_sleep(out: Path, k: int) -> dict:
     from simgrasp.datagen.verify import verify_grasp
 
     cfg = _config(out)
+    modes = {"generator": (cfg.sleep, cfg.verify), "full": (False, replace(cfg.verify, isolate_margin=None))}
     agree = total = 0
-    t_sleep = t_awake = 0.0
+    secs = {m: 0.0 for m in modes}
     disagreements = []
     for scene_file in sorted(out.rglob("*_scene.json")):
         if total >= k:
@@ -68,36 +74,32 @@ def check_sleep(out: Path, k: int) -> dict:
         sc = json.loads(scene_file.read_text())
         rec = sc["record"]
         specs = {o.name: o for o in group_objects(cfg, rec["group"])}
-        names = list(sc["poses"])
         trials = [t for t in sc["trials"] if "success" in t and "position" in t][: max(0, k - total)]
         if not trials:
             continue
         rigs = {}
-        for sleep in (True, False):
+        for mode, (sleep, vcfg) in modes.items():
             rig = Rig([PlacedObject(n, specs[n], np.array(p), np.array(q)) for n, (p, q) in sc["poses"].items()],
                       sleep=sleep)
             rig.settle(max_time=cfg.rig_settle_time)
-            rigs[sleep] = (rig, rig.get_state())
+            rigs[mode] = (rig, rig.get_state(), vcfg)
         for t in trials:
             res = {}
-            for sleep, (rig, st) in rigs.items():
+            for mode, (rig, st, vcfg) in rigs.items():
                 t0 = time.perf_counter()
-                res[sleep] = verify_grasp(rig, st, t["target"], t["position"], t["yaw"], t["width_open"], cfg.verify,
-                                          fragility=specs[t["target"]].fragility)
-                dt = time.perf_counter() - t0
-                if sleep:
-                    t_sleep += dt
-                else:
-                    t_awake += dt
+                res[mode] = verify_grasp(rig, st, t["target"], t["position"], t["yaw"], t["width_open"], vcfg,
+                                         fragility=specs[t["target"]].fragility)
+                secs[mode] += time.perf_counter() - t0
             total += 1
-            same = res[True].success == res[False].success
+            same = res["generator"].success == res["full"].success
             agree += same
             if not same:
-                disagreements.append({"scene": rec["scene"], "n_objects": len(names), "sleep": res[True].status,
-                                      "awake": res[False].status})
+                disagreements.append({"scene": rec["scene"], "n_objects": len(sc["poses"]),
+                                      "generator": res["generator"].status, "full": res["full"].status})
     return {"trials": total, "agree": agree, "agreement": round(agree / total, 4) if total else None,
-            "ms_per_trial_sleep": round(1000 * t_sleep / max(total, 1), 1),
-            "ms_per_trial_awake": round(1000 * t_awake / max(total, 1), 1), "disagreements": disagreements[:10]}
+            "generator_settings": {"sleep": cfg.sleep, "isolate_margin": cfg.verify.isolate_margin},
+            "ms_per_trial": {m: round(1000 * v / max(total, 1), 1) for m, v in secs.items()},
+            "disagreements": disagreements[:10]}
 
 
 def check_cell(out: Path, k: int) -> dict:
@@ -165,8 +167,8 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--seed", type=int, default=12345, help="a seed no real dataset uses")
     ap.add_argument("--out", default=None, help="keep the generated data here (default: a temp folder)")
-    ap.add_argument("--check-sleep", type=int, default=0, metavar="K",
-                    help="replay K verified candidates with and without island sleeping and compare outcomes")
+    ap.add_argument("--check-physics", type=int, default=0, metavar="K",
+                    help="replay K verified candidates as generated and with every object simulated; compare")
     ap.add_argument("--sleep", action="store_true", help="generate with island sleeping (dataset generate --sleep)")
     ap.add_argument("--candidates", type=int, default=None, help="candidates per scene (default: the generator's)")
     ap.add_argument("--check-cell", type=int, default=0, metavar="K",
@@ -186,8 +188,8 @@ def main() -> None:
             raise SystemExit("--checks-only needs --out DIR of an existing dataset")
         man = json.loads((out / "manifest.json").read_text())
         report = {"dataset": str(out)}
-        if args.check_sleep:
-            report["sleep_check"] = check_sleep(out, args.check_sleep)
+        if args.check_physics:
+            report["physics_check"] = check_physics(out, args.check_physics)
         if args.check_cell:
             report["cell_check"] = check_cell(out, args.check_cell)
         print(json.dumps(report, indent=1))
@@ -229,8 +231,8 @@ def main() -> None:
                  "verified": mean(piles, "verified"), "objects": mean(piles, "n_objects")},
         "note": "includes worker start-up (imports) once per worker; the machine may be shared",
     }
-    if args.check_sleep:
-        report["sleep_check"] = check_sleep(out, args.check_sleep)
+    if args.check_physics:
+        report["physics_check"] = check_physics(out, args.check_physics)
     if args.check_cell:
         report["cell_check"] = check_cell(out, args.check_cell)
     print(json.dumps(report, indent=1))

@@ -54,3 +54,26 @@ def test_fragile_object_is_damaged_by_a_hard_squeeze():
     rig.settle(0.3)
     r = verify_grasp(rig, rig.get_state(), "egg", (0.5, 0.0, 0.03), 0.0, 0.07, fragility=10.0)
     assert not r.success and r.status == "damage" and r.peak_force > 10.0
+
+
+def test_far_objects_are_left_out_only_when_out_of_reach():
+    from dataclasses import replace
+
+    box = lambda n, x, y, z=0.0201: PlacedObject(n, _box(n, 0.02, 0.02, 0.02), np.array([x, y, z]))
+    # "top" rests on "side" but overhangs beyond the hand's reach; "far" is alone out of reach
+    objs = [box("t", 0.5, 0.0), box("side", 0.5, 0.08), box("top", 0.5, 0.095, 0.0603),
+            box("far", 0.5, -0.13), box("along", 0.62, 0.0)]
+    rig = Rig(objs)
+    rig.settle(0.3)
+    state = rig.get_state()
+    rig.set_state(state)
+    # jaws opening along x: the hand reaches ~13 cm along x, ~7 cm across; "top" is beyond that
+    # but rests on "side", which is within reach
+    assert rig.neighbourhood((0.5, 0.0), 0.0, 0.03) == ["along", "side", "t", "top"]
+    assert rig.neighbourhood((0.5, 0.0), 0.0, 0.0) == ["along", "t"]  # the housing spans +-10.25 cm
+    assert rig.neighbourhood((0.5, -0.13), 0.0, 0.03) == ["far"]
+    a = verify_grasp(rig, state, "far", (0.5, -0.13, 0.03), 0.0, 0.06)
+    b = verify_grasp(rig, state, "far", (0.5, -0.13, 0.03), 0.0, 0.06, replace(VerifyConfig(), isolate_margin=None))
+    assert a.success and b.success and a.status == b.status
+    assert a.contact_width == pytest.approx(b.contact_width, abs=1e-4) and a.lift == pytest.approx(b.lift, abs=1e-3)
+    assert rig.model.geom_contype.sum() > 0 and (rig.model.body_gravcomp[list(rig.object_bodies.values())] == 0).all()

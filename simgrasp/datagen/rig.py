@@ -173,6 +173,9 @@ class Rig:
         right = m.body(PREFIX + "right_finger").id
         self.left_geoms = np.array([g for g in self.hand_geoms if m.geom_bodyid[g] == left])
         self.right_geoms = np.array([g for g in self.hand_geoms if m.geom_bodyid[g] == right])
+        self._footprint = None
+        self._contype0 = m.geom_contype.copy()
+        self._conaffinity0 = m.geom_conaffinity.copy()
         self.table_geom = m.geom("table").id
         from simgrasp.scene import workspace_of
 
@@ -245,6 +248,90 @@ class Rig:
         self.data = mujoco.MjData(self.model)
         mujoco.mj_setState(self.model, self.data, s, mujoco.mjtState.mjSTATE_INTEGRATION)
         mujoco.mj_forward(self.model, self.data)
+
+    # -- isolating a grasp from far objects ------------------------------------------------------
+    def _body_xy_boxes(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        """World xy bounding box (lo, hi) of every object's collision geoms, at the current state."""
+        m, d = self.model, self.data
+        out = {}
+        for name, b in self.object_bodies.items():
+            lo, hi = np.full(2, np.inf), np.full(2, -np.inf)
+            for g in range(m.body_geomadr[b], m.body_geomadr[b] + m.body_geomnum[b]):
+                if not (self._contype0[g] or self._conaffinity0[g]):
+                    continue
+                R = d.geom_xmat[g].reshape(3, 3)
+                c = d.geom_xpos[g] + R @ m.geom_aabb[g, :3]
+                half = np.abs(R) @ m.geom_aabb[g, 3:]
+                lo = np.minimum(lo, (c - half)[:2])
+                hi = np.maximum(hi, (c + half)[:2])
+            out[name] = (lo, hi)
+        return out
+
+    def _hand_footprint(self) -> np.ndarray:
+        """Half extents (along the opening, across it) of the hand's collision geoms, fully open, about the TCP."""
+        if self._footprint is None:
+            m = self.model
+            d = mujoco.MjData(m)
+            d.qpos[self.carrier_qadr] = (0.0, 0.0, 0.5, 0.0)
+            d.qpos[self.finger_qadr] = 0.5 * gripper.MAX_WIDTH
+            mujoco.mj_forward(m, d)
+            ext = np.zeros(2)
+            for g in self.hand_geoms:
+                R = d.geom_xmat[g].reshape(3, 3)
+                c = d.geom_xpos[g] + R @ m.geom_aabb[g, :3]
+                half = np.abs(R) @ m.geom_aabb[g, 3:]
+                ext = np.maximum(ext, np.abs(c[:2]) + half[:2])
+            self._footprint = ext  # at yaw 0 the jaws open along world x
+        return self._footprint
+
+    def neighbourhood(self, xy, yaw: float, margin: float) -> list[str]:
+        """Objects a grasp at ``xy`` / ``yaw`` can involve.
+
+        Those whose bounding box comes within ``margin`` of the hand's footprint
+        (the rectangle its collision geoms cover from above, fully open), plus
+        every object touching one of those, transitively (contacts at the
+        current state).  Bounding boxes are conservative: an object kept out
+        is truly beyond the hand's reach.
+        """
+        m, d = self.model, self.data
+        p = np.asarray(xy, float)[:2]
+        c, s = np.cos(yaw), np.sin(yaw)
+        to_hand = np.array([[c, s], [-s, c]])  # world xy -> (along, across)
+        reach = self._hand_footprint() + margin
+        keep = set()
+        for name, (lo, hi) in self._body_xy_boxes().items():
+            corners = np.array([[lo[0], lo[1]], [lo[0], hi[1]], [hi[0], lo[1]], [hi[0], hi[1]]]) - p
+            local = corners @ to_hand.T
+            if np.all(local.max(axis=0) >= -reach) and np.all(local.min(axis=0) <= reach):
+                keep.add(name)
+        body_name = {b: n for n, b in self.object_bodies.items()}
+        pairs = set()
+        for i in range(d.ncon):
+            a = body_name.get(int(m.geom_bodyid[d.contact.geom1[i]]))
+            b = body_name.get(int(m.geom_bodyid[d.contact.geom2[i]]))
+            if a and b and a != b:
+                pairs.add((a, b))
+        grew = True
+        while grew:
+            grew = False
+            for a, b in pairs:
+                if (a in keep) != (b in keep):
+                    keep |= {a, b}
+                    grew = True
+        return sorted(keep)
+
+    def isolate(self, keep) -> None:
+        """Simulate only the objects in ``keep``: the others lose their contacts and float
+        (gravity compensated) where they are.  Exact for the kept ones as long as nothing
+        reaches the others during the trial -- see :meth:`neighbourhood`.  ``None`` restores all."""
+        m = self.model
+        keep = set(self.object_bodies) if keep is None else set(keep)
+        for name, b in self.object_bodies.items():
+            geoms = np.arange(m.body_geomadr[b], m.body_geomadr[b] + m.body_geomnum[b])
+            on = name in keep
+            m.geom_contype[geoms] = self._contype0[geoms] if on else 0
+            m.geom_conaffinity[geoms] = self._conaffinity0[geoms] if on else 0
+            m.body_gravcomp[b] = 0.0 if on else 1.0
 
     def opening(self) -> float:
         """Current finger gap (m): the tendon length = sum of both finger joints."""

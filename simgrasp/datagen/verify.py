@@ -22,7 +22,10 @@ below the success height during the hold has slipped out (``drop``).
 
 Every motion goes through the carrier's servos inside ``mj_step``; the scene
 is reset between candidates with ``mj_setState`` (no recompile), so a
-candidate's result does not depend on the ones tried before it.
+candidate's result does not depend on the ones tried before it.  Objects out
+of the hand's reach that touch nothing within it are left out of a trial
+(``isolate_margin``, :meth:`Rig.neighbourhood`, :meth:`Rig.isolate`): in a pile their resting contacts
+would cost more than the grasp itself.
 
 The opening the gripper needed is measured, not assumed: the finger gap at
 the first step both fingers touch the target (``contact_width``).
@@ -58,6 +61,10 @@ class VerifyConfig:
     hold_time: float = _CELL.hold_time
     success_height: float = _CELL.success_height
     max_other_rise: float = 0.03
+    # Objects whose bounding box stays farther than this (m) from the hand's footprint, and that
+    # touch none of the nearer ones, are left out of the trial: the hand cannot reach them, and
+    # their resting contacts would dominate the step time of a pile.  None simulates every object.
+    isolate_margin: float | None = 0.03
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -166,7 +173,19 @@ def verify_grasp(rig: Rig, state: np.ndarray, target: str, position, yaw: float,
                  cfg: VerifyConfig | None = None, fragility: float | None = None) -> TrialResult:
     """Run one grasp trial from ``state`` (see the module doc); the rig is left in the final state."""
     cfg = cfg or VerifyConfig()
+    rig.isolate(None)
     rig.set_state(state)
+    if cfg.isolate_margin is not None:
+        rig.isolate(rig.neighbourhood(position, yaw, cfg.isolate_margin))
+        mujoco.mj_forward(rig.model, rig.data)
+    try:
+        return _trial(rig, target, position, yaw, width_open, cfg, fragility)
+    finally:
+        rig.isolate(None)
+
+
+def _trial(rig: Rig, target: str, position, yaw: float, width_open: float, cfg: VerifyConfig,
+           fragility: float | None) -> TrialResult:
     m, d = rig.model, rig.data
     dt = m.opt.timestep
     x, y, z = (float(v) for v in position)
