@@ -41,6 +41,32 @@ def export(run: Path, dest: Path) -> None:
         shutil.copy2(trials, dest / "trials.jsonl")
 
 
+def write_index(results: Path) -> Path:
+    """experiments/results/bench.md: one line per exported benchmark run, from its own files."""
+    from simgrasp.commands.bench import headline
+
+    lines = ["# Benchmark results (simulation)", "",
+             "Regenerate with `python experiments/bench_results.py NAME ...` (names: experiments/configs/bench.json). "
+             "Each folder holds report.md (tables shaped like the paper's, with its real-robot figures beside ours), "
+             "summary.json, config.json (the command and commit that made it), plots and sample grasp pictures. "
+             "The network policies need the trained checkpoints of issue 6 in models/.", "",
+             "| experiment | result | commit | command |", "|---|---|---|---|"]
+    exps = json.loads(CONFIGS.read_text())["experiments"]
+    for name in exps:
+        d = results / name
+        cmd = f"`simgrasp bench {' '.join(exps[name])}`"
+        if not (d / "summary.json").exists():
+            lines.append(f"| {name} | not run yet | | {cmd} |")
+            continue
+        s = json.loads((d / "summary.json").read_text())
+        commit = json.loads((d / "config.json").read_text())["provenance"].get("git_commit") or "?"
+        commit = commit[:12] + ("-dirty" if commit.endswith("-dirty") else "")
+        lines.append(f"| [{name}]({name}/report.md) | {headline(s)} | `{commit}` | {cmd} |")
+    out = results / "bench.md"
+    out.write_text("\n".join(lines) + "\n")
+    return out
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("names", nargs="*")
@@ -67,6 +93,7 @@ def main() -> int:
             return rc
         export(run, ROOT / "experiments" / "results" / name)
         print(f"exported {name} -> experiments/results/{name}")
+        write_index(ROOT / "experiments" / "results")
     return 0
 
 

@@ -41,8 +41,9 @@ def mu_curves(summary: dict, out: Path, title: str = "") -> Path:
     mus = sorted(per, key=float)
     x = [float(m) for m in mus]
     fig, ax = plt.subplots(figsize=(6, 4))
-    for key, label, style in (("success", "success", "o-"), ("damage", "damage", "s--"), ("drop", "drop", "^:")):
-        ax.plot(x, [100.0 * per[m][key] / max(per[m]["trials"], 1) for m in mus], style, label=label)
+    for key, label, style in (("success", "success", "o-"), ("damage", "damage", "s--"), ("drop", "drop", "^:"),
+                              ("slip", "slip", "v-.")):
+        ax.plot(x, [100.0 * per[m].get(key, 0) / max(per[m]["trials"], 1) for m in mus], style, label=label)
     ax.set_xlabel("mu (w_c = mu * w_o)")
     ax.set_ylabel("share of grasps (%)")
     ax.set_xticks(x)

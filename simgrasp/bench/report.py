@@ -55,7 +55,7 @@ def _header(title: str, cfg: dict) -> list[str]:
 
 def _counts_table(rows: list[tuple[str, dict]], first: str) -> list[str]:
     cols = [("trials", "trials"), ("success", "success"), ("collision", "collision"), ("table_contact", "table contact"),
-            ("drop", "drop"), ("damage", "damage"), ("ik_failure", "IK failure"), ("sim_error", "sim error"),
+            ("drop", "drop"), ("slip", "slip"), ("damage", "damage"), ("ik_failure", "IK failure"), ("sim_error", "sim error"),
             ("no_grasp", "no grasp")]
     out = [f"| {first} | " + " | ".join(c[1] for c in cols) + " | success (%) |",
            "|" + "---|" * (len(cols) + 2)]
@@ -113,7 +113,8 @@ def _single(run_dir: Path, cfg: dict, s: dict) -> list[str]:
     lines += [f"| **simgrasp: {_setting(run)}** | **{_pct(tot['success'], tot['trials'])}** "
               f"({tot['success']}/{tot['trials']}) | simulation (this run) |", ""]
     lines += ["## Outcomes", ""] + _counts_table([("all", tot)], "") + [""]
-    lines += ["Flags are not exclusive (a grasp can collide and still succeed); `status` counts each trial once: "
+    lines += ["Flags are not exclusive (a grasp can collide and still succeed); *slip*: both jaws held the object at "
+              "the end of closing, yet it was not lifted; `status` counts each trial once: "
               + ", ".join(f"{k} {v}" for k, v in tot["status"].items()) + ".", ""]
     lines += ["## Per category", ""] + _counts_table(list(s["per_category"].items()), "category") + [""]
     plots.per_object_success(s, run_dir / "plots" / "per_object_success.png", f"Success per object: {_setting(run)}")
@@ -126,14 +127,18 @@ def _mu_sweep(run_dir: Path, cfg: dict, s: dict) -> list[str]:
     run = cfg["run"]
     lines = _header(f"mu sweep (w_c = mu * w_o): {_policy_name(run)}", cfg)
     lines += ["## Success, damage and drops per mu", "",
-              "| mu | trials | success (%) | damage (%) | drop (%) | collision | IK failure | sim error |",
-              "|---|---|---|---|---|---|---|---|"]
+              "| mu | trials | success (%) | damage (%) | drop (%) | slip (%) | collision | IK failure | sim error |",
+              "|---|---|---|---|---|---|---|---|---|"]
     for mu in sorted(s["per_mu"], key=float):
         c = s["per_mu"][mu]
         lines.append(f"| {mu} | {c['trials']} | {_pct(c['success'], c['trials'])} | {_pct(c['damage'], c['trials'])} | "
-                     f"{_pct(c['drop'], c['trials'])} | {c['collision']} | {c['ik_failure']} | {c['sim_error']} |")
+                     f"{_pct(c['drop'], c['trials'])} | {_pct(c.get('slip', 0), c['trials'])} | {c['collision']} | "
+                     f"{c['ik_failure']} | {c['sim_error']} |")
     plots.mu_curves(s, run_dir / "plots" / "mu_sweep.png", f"mu sweep: {_policy_name(run)}")
-    lines += ["", "![mu sweep](plots/mu_sweep.png)", "", f"Paper (real robot, section 7.1): {paper.MU_TEST}", ""]
+    lines += ["", "![mu sweep](plots/mu_sweep.png)", "",
+              "*Drop*: the object rose at least 5 cm with the gripper, then fell; *slip*: both jaws held it at the end "
+              "of closing, yet it was not lifted (too light a squeeze for its weight).", "",
+              f"Paper (real robot, section 7.1): {paper.MU_TEST}", ""]
     cats = sorted({c for per in s["per_mu_category"].values() for c in per})
     mus = sorted(s["per_mu"], key=float)
     lines += ["## Success per category and mu (%)", "", "| category | " + " | ".join(f"mu {m}" for m in mus) + " |",

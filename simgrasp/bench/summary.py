@@ -17,12 +17,24 @@ def _rate(num: int, den: int) -> float | None:
     return round(num / den, 6) if den else None
 
 
+def slipped(r: dict) -> bool:
+    """Both jaws held the target at the end of closing, yet it was not lifted (and not crushed or dropped).
+
+    The paper's "may fall off" at mu = 0.5: a heavy object that slides out of a
+    light squeeze never rises the 5 cm that makes a ``drop``.
+    """
+    sq = (r.get("extra") or {}).get("squeeze_at_close") or 0.0
+    return (not r.get("success") and not r.get("damage") and not r.get("drop") and not r.get("sim_error")
+            and sq > 0.0)
+
+
 def count(records: Iterable[dict]) -> dict:
     """Counts of every flag over grasp records, the success rate, and the status breakdown."""
     recs = list(records)
     out: dict = {"trials": len(recs)}
     for f in FLAGS:
         out[f] = sum(bool(r.get(f)) for r in recs)
+    out["slip"] = sum(slipped(r) for r in recs)
     out["success_rate"] = _rate(out["success"], len(recs))
     status: dict[str, int] = defaultdict(int)
     for r in recs:
