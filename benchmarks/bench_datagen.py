@@ -169,7 +169,7 @@ def main() -> None:
     ap.add_argument("--out", default=None, help="keep the generated data here (default: a temp folder)")
     ap.add_argument("--check-physics", type=int, default=0, metavar="K",
                     help="replay K verified candidates as generated and with every object simulated; compare")
-    ap.add_argument("--sleep", action="store_true", help="generate with island sleeping (dataset generate --sleep)")
+    ap.add_argument("--no-sleep", action="store_true", help="generate without island sleeping (dataset generate --no-sleep)")
     ap.add_argument("--candidates", type=int, default=None, help="candidates per scene (default: the generator's)")
     ap.add_argument("--check-cell", type=int, default=0, metavar="K",
                     help="execute K candidates with the benchmark's arm cell and compare outcomes")
@@ -194,7 +194,7 @@ def main() -> None:
             report["cell_check"] = check_cell(out, args.check_cell)
         print(json.dumps(report, indent=1))
         return
-    extra = (["--sleep"] if args.sleep else []) + (["--candidates", str(args.candidates)] if args.candidates else [])
+    extra = (["--no-sleep"] if args.no_sleep else []) + (["--candidates", str(args.candidates)] if args.candidates else [])
     wall, man, log = run_generate(out, args.scenes, args.workers, args.seed, extra)
     tot = man["totals"]
     phases: dict[str, float] = {}

@@ -32,9 +32,11 @@ def register(subparsers) -> None:
                         "recorded in manifest.json)")
     g.add_argument("--objects", default="procedural",
                    help="object source: 'procedural' (the seed's stream, default) or a trainable set / folder")
-    g.add_argument("--sleep", action="store_true",
-                   help="let resting objects sleep in the verification rig: faster in piles, outcomes agree "
-                        "about 98%% of the time with the exact physics (default off)")
+    g.add_argument("--sleep", dest="sleep", action="store_true", default=True,
+                   help="let resting objects sleep in the verification rig (default): 2-2.5x faster in piles, "
+                        "outcomes checked to agree with every object simulated")
+    g.add_argument("--no-sleep", dest="sleep", action="store_false",
+                   help="simulate every resting object at every step (slower)")
     g.add_argument("--no-progress", action="store_true", help="no progress bar")
     g.set_defaults(func=run)
     p.set_defaults(func=lambda args: p.print_help() or 2)

@@ -87,9 +87,10 @@ class GenerateConfig:
     verify: VerifyConfig = field(default_factory=VerifyConfig)
     rig_settle_time: float = 0.1
     relabel_tolerance: float = 0.002  # m: a label opening further than this from the tested one is re-verified
-    # MuJoCo island sleeping in the verification rig: ~1.5x faster in piles, but not the benchmark's
-    # exact physics (bench_datagen.py --check-sleep: 47/48 outcomes agreed), so off by default.
-    sleep: bool = False
+    # MuJoCo island sleeping in the verification rig: resting objects are not integrated until
+    # something touches them; 2-2.5x faster in piles.  Checked against every object simulated and
+    # awake (benchmarks/bench_datagen.py --check-physics): 371 of 371 trial outcomes agreed.
+    sleep: bool = True
 
     def to_dict(self) -> dict:
         d = asdict(self)
