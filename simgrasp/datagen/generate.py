@@ -288,10 +288,13 @@ def _try_candidate(sc: _Scene, c, policy) -> tuple[dict, Any]:
     g = _image_grasp(camera, c.position, c.yaw, min(c.width + 2 * cc.clearance, MAX_WIDTH), cc.jaw, surf)
     policy.detect = lambda *_: [g]
     try:
-        (wg,) = policy.propose(sc.obs, _Table(sc.workspace))
+        executed = policy.propose(sc.obs, _Table(sc.workspace))
     except Exception as exc:  # noqa: BLE001 - no valid depth under the pixel etc.: not executable
-        trial.update(status="not_executable", error=str(exc)[:120])
+        executed, trial["error"] = [], str(exc)[:120]
+    if not executed:  # the benchmark would skip this grasp (no valid depth under its pixel)
+        trial["status"] = "not_executable"
         return trial, None
+    wg = executed[0]
     # The opening the object needs where the TCP will actually be.
     need = contacts_at(sc.hulls[c.target], wg.position, wg.yaw, cc, table_z=sc.workspace.table_z)
     if need is None:
