@@ -22,6 +22,7 @@ import numpy as np
 
 from simgrasp.bench.common import attempt, context, guarded
 from simgrasp.bench.runner import TrialSpec, derive_seed
+from simgrasp.errors import SimgraspError
 
 DEFAULT_EPISODES = 20
 DEFAULT_OBJECTS = 15
@@ -34,7 +35,7 @@ def specs(run: dict, ctx_params: dict) -> list[TrialSpec]:
     for e in range(run["episodes"]):
         seed = derive_seed(run["seed"], "clutter", e)
         out.append(TrialSpec(f"ep{e:03d}", seed, {
-            "context": ctx_params, "episode": e, "n_objects": run["n_objects"],
+            "context": ctx_params, "episode": e, "n_objects": run["n_objects"], "object_names": run["object_names"],
             "max_consecutive_failures": run["max_consecutive_failures"],
             "max_attempts": run["attempts_factor"] * run["n_objects"],
         }))
@@ -61,7 +62,10 @@ def _episode(spec: TrialSpec) -> dict:
 
     p = spec.params
     ctx = context(p["context"])
-    names = draw_objects(sorted(ctx.objects), p["n_objects"], spec.seed)
+    if sorted(ctx.objects) != p["object_names"]:
+        raise SimgraspError(f"the object set {p['context']['objects']} changed since this run started; "
+                            f"start a new run (--out)")
+    names = draw_objects(p["object_names"], p["n_objects"], spec.seed)
     cell, dump = clutter_scene(ctx, [ctx.objects[n] for n in names], derive_seed(spec.seed, "dump"))
     remaining = [n for n in names if n in set(dump["in_workspace"])]
     left = [n for n in names if n not in remaining]

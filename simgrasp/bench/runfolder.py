@@ -87,6 +87,9 @@ def _diff(a: dict, b: dict, prefix: str = "") -> list[str]:
         va, vb = a.get(k, "<unset>"), b.get(k, "<unset>")
         if isinstance(va, dict) and isinstance(vb, dict):
             out += _diff(va, vb, f"{prefix}{k}.")
+        elif isinstance(va, list) and isinstance(vb, list) and va != vb and len(va) + len(vb) > 8:
+            gone, new = sorted(set(map(str, va)) - set(map(str, vb))), sorted(set(map(str, vb)) - set(map(str, va)))
+            out.append(f"{prefix}{k}: -{gone[:3]} +{new[:3]}" if gone or new else f"{prefix}{k}: reordered")
         elif va != vb:
             out.append(f"{prefix}{k}: {va} -> {vb}")
     return out

@@ -14,6 +14,7 @@ import numpy as np
 
 from simgrasp.bench.common import attempt, context, guarded, safe_name
 from simgrasp.bench.runner import TrialSpec, derive_seed
+from simgrasp.errors import SimgraspError
 
 DEFAULT_POSES = 10
 DEFAULT_MU = 0.4
@@ -44,7 +45,10 @@ def run_trial(spec: TrialSpec) -> dict:
 
     ctx = context(spec.params["context"])
     name = spec.params["object"]
-    obj = ctx.objects[name]
+    obj = ctx.objects.get(name)
+    if obj is None:  # the set was edited under a running (or resumed) run: stop, do not record junk
+        raise SimgraspError(f"object {name!r} is no longer in {spec.params['context']['objects']}: "
+                            f"the object set changed since this run started; start a new run (--out)")
     meta = {"object": name, "category": getattr(obj, "category", None), "pose": spec.params["pose"]}
     if "mu_key" in spec.params:
         meta["mu_key"] = spec.params["mu_key"]

@@ -74,6 +74,16 @@ def _mus(text: str) -> list[float]:
     return mus
 
 
+def _folder_digest(folder: Path) -> str:
+    """sha256 over an object folder's files (names and bytes): a resumed run must see the same objects."""
+    import hashlib
+
+    h = hashlib.sha256()
+    for f in sorted(p for p in folder.rglob("*") if p.is_file()):
+        h.update(str(f.relative_to(folder)).encode() + b"\0" + f.read_bytes())
+    return h.hexdigest()
+
+
 def build(args: argparse.Namespace) -> tuple[dict, dict, Path, list[str]]:
     """Validate the arguments; return (run config, worker context, run folder, canonical command).
 
@@ -103,12 +113,15 @@ def build(args: argparse.Namespace) -> tuple[dict, dict, Path, list[str]]:
             raise SimgraspError(f"--objects: no such folder: {d}")
         objects = str(d.resolve())
         set_slug = safe_name(d.resolve().name)
+        digest = _folder_digest(d)
     else:
         objects = args.object_set or DEFAULT_SET
         set_slug = safe_name(objects)
+        digest = None  # built-in sets are versioned by the git commit in the provenance
     names = sorted(o.name for o in load_objects(objects))
 
     run: dict = {"protocol": proto, "policy": policy.to_dict(), "objects": objects, "object_names": names,
+                 "objects_sha256": digest,
                  "width": width, "seed": int(args.seed),
                  "picture_rate_success": PICTURE_RATE_SUCCESS, "picture_rate_failure": PICTURE_RATE_FAILURE}
     cmd = ["simgrasp", "bench", proto, "--policy", policy.name]
