@@ -5,9 +5,9 @@ code, ``simgrasp eval`` and the benchmark make:
 
 1. :func:`simgrasp.data.preprocess.preprocess` with the checkpoint's
    ``PreprocessConfig`` (the one the network was trained with);
-2. the forward pass (inference mode, channels-last memory layout: measured
-   about 2x faster on this CPU than the default layout, see
-   ``simgrasp latency``);
+2. the forward pass (inference mode, channels-last memory layout, batch
+   norms folded into the convs: EDINet's forward 11.4 -> 6.9 ms on 2 threads
+   here, see ``benchmarks/nets_latency_options.py``);
 3. :func:`simgrasp.grasp.decode.decode` with the checkpoint's decoding
    settings and ``width_scale``;
 4. the grasps mapped back from network pixels to source-image pixels
@@ -53,9 +53,9 @@ class Detector:
     ``preprocess_cfg``: the config it was trained with; ``decode_kw``: extra
     arguments of :func:`simgrasp.grasp.decode.decode` (``sigma``,
     ``min_distance``, ``threshold``, ``mu``, ``jaw_ratio``).
-    ``channels_last``: NHWC memory layout (about 2x faster forward on this
-    CPU); ``fold_bn``: fold batch norms into the preceding convs (same
-    outputs, about 15% faster EDINet forward); ``compile``: ``torch.compile``
+    ``channels_last``: NHWC memory layout (EDINet forward 1.2-1.5x faster on
+    this CPU); ``fold_bn``: fold batch norms into the preceding convs (same
+    outputs, EDINet forward another ~15% faster); ``compile``: ``torch.compile``
     the network (about 30 s to compile here, a gain within noise -- off by
     default).  ``threads``: torch intra-op threads (None: leave torch's
     setting; on a loaded machine 1 thread per process is much faster than 2).
