@@ -60,6 +60,11 @@ def test_single_oracle_writes_the_run_folder(full_run):
     assert all("grasp" in r and "image_grasp" in r and not r.get("crash") for r in recs)
     report = (run / "report.md").read_text()
     assert "Table 5" in report and "real robot" in report and cfg["provenance"]["command"] in report
+    # `simgrasp bench report` regenerates it from the run folder's files alone.
+    (run / "report.md").unlink()
+    (run / "plots" / "per_object_success.png").unlink()
+    assert main(["bench", "report", str(run)]) == 0
+    assert (run / "report.md").read_text() == report and (run / "plots" / "per_object_success.png").is_file()
 
 
 def test_interrupted_run_resumes_to_the_same_results(full_run, tmp_path):
