@@ -18,9 +18,12 @@ def _common(p: argparse.ArgumentParser, trials_help: str | None) -> None:
                    help="edinet (default; needs models/edinet_rgbd.pt), edinet-rgb, edinet-d, ggcnn, grconvnet, "
                         "oracle, or module:function / file.py:function for your own detector "
                         "function(rgb, depth, K) -> list[Grasp] (see examples/my_policy.py)")
-    p.add_argument("--checkpoint", default=None, help="checkpoint for a network policy (default models/<policy>.pt)")
+    p.add_argument("--checkpoint", default=None,
+                   help="checkpoint for a network policy (default models/edinet_rgbd.pt, edinet_rgb.pt, edinet_d.pt, "
+                        "ggcnn.pt or grconvnet.pt)")
     g = p.add_mutually_exclusive_group()
-    g.add_argument("--set", dest="object_set", default=None, help=f"built-in object set (default {DEFAULT_SET})")
+    g.add_argument("--set", dest="object_set", default=None,
+                   help=f"named object set: household50 (default), primitives, procedural:SEED[:N]")
     g.add_argument("--objects", dest="objects_dir", default=None,
                    help="folder of imported objects (simgrasp objects import ... --out DIR)")
     p.add_argument("--width", default="adaptive", help="adaptive (default: w_o from the policy, w_c = mu * w_o) "
