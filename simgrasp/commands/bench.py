@@ -23,7 +23,7 @@ def _common(p: argparse.ArgumentParser, trials_help: str | None) -> None:
                         "ggcnn.pt or grconvnet.pt)")
     g = p.add_mutually_exclusive_group()
     g.add_argument("--set", dest="object_set", default=None,
-                   help=f"named object set: household50 (default), primitives, procedural:SEED[:N]")
+                   help="named object set: household50 (default), primitives, procedural:SEED[:N]")
     g.add_argument("--objects", dest="objects_dir", default=None,
                    help="folder of imported objects (simgrasp objects import ... --out DIR)")
     p.add_argument("--width", default="adaptive", help="adaptive (default: w_o from the policy, w_c = mu * w_o) "
