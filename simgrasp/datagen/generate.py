@@ -80,7 +80,7 @@ class GenerateConfig:
     p_single: float = 0.4
     pile_min: int = 2
     pile_max: int = 5
-    candidates_per_scene: int = 24  # budgeted: ~2.4 s per scene per worker (benchmarks/bench_datagen.py)
+    candidates_per_scene: int = 32  # budgeted: ~2.4 s per scene per worker (benchmarks/bench_datagen.py)
     noise: bool = True
     depth_noise: DepthNoise = field(default_factory=DepthNoise)
     candidates: CandidateConfig = field(default_factory=CandidateConfig)
