@@ -64,6 +64,21 @@ def _counts_table(rows: list[tuple[str, dict]], first: str) -> list[str]:
     return out
 
 
+def _spread(pics: list[tuple[str, dict]], k: int) -> list[tuple[str, dict]]:
+    """Up to ``k`` pictures of different objects (and statuses), spread evenly over the run."""
+    seen: set = set()
+    distinct = []
+    for p in pics:
+        key = (p[1].get("target"), p[1].get("status"))
+        if key not in seen:
+            seen.add(key)
+            distinct.append(p)
+    if len(distinct) <= k:
+        return distinct
+    step = (len(distinct) - 1) / max(k - 1, 1)
+    return [distinct[round(i * step)] for i in range(k)]
+
+
 def _pictures(run_dir: Path, records: list[dict]) -> list[str]:
     """Draw the report's grasp pictures from the saved crops; markdown lines."""
     pics = []
@@ -71,8 +86,8 @@ def _pictures(run_dir: Path, records: list[dict]) -> list[str]:
         for a in rec.get("attempt_log", [rec]):
             if a.get("picture") and a.get("image_grasp"):
                 pics.append((rec["id"] + (f" attempt {a['attempt']}" if "attempt" in a else ""), a))
-    fails = [p for p in pics if not p[1].get("success")][:MAX_FAILURE_PICTURES]
-    oks = [p for p in pics if p[1].get("success")][:MAX_SUCCESS_PICTURES]
+    fails = _spread([p for p in pics if not p[1].get("success")], MAX_FAILURE_PICTURES)
+    oks = _spread([p for p in pics if p[1].get("success")], MAX_SUCCESS_PICTURES)
     if not fails and not oks:
         return ["No grasp pictures were kept in this run."]
     lines = ["Style of the paper's figure 5: the blue rectangle is the opening width w_o as the gripper approaches, "
