@@ -89,7 +89,7 @@ class GenerateConfig:
     relabel_tolerance: float = 0.002  # m: a label opening further than this from the tested one is re-verified
     # MuJoCo island sleeping in the verification rig: resting objects are not integrated until
     # something touches them; 2-2.5x faster in piles.  Checked against every object simulated and
-    # awake (benchmarks/bench_datagen.py --check-physics): 371 of 371 trial outcomes agreed.
+    # awake (benchmarks/bench_datagen.py --check-physics): 571 of 571 trial outcomes agreed.
     sleep: bool = True
 
     def to_dict(self) -> dict:
