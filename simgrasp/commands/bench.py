@@ -101,8 +101,8 @@ def build(args: argparse.Namespace) -> tuple[dict, dict, Path, list[str]]:
     from simgrasp.policies.registry import resolve_policy
 
     proto = args.protocol
+    mus = _mus(args.mu)  # cheap checks first: a bad --mu is reported even without a checkpoint
     policy = resolve_policy(args.policy, args.checkpoint)
-    mus = _mus(args.mu)
     if proto != "mu-sweep" and len(mus) != 1:
         raise SimgraspError(f"--mu takes one value for {proto}, got {args.mu}")
     width = check_width_mode(args.width)
