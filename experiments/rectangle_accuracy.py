@@ -30,7 +30,7 @@ SHIPPED = [
     ("edinet_rgbd.pt", "EDINet-RGBD", "edinet", "--model edinet --input rgbd"),
     ("edinet_rgb.pt", "EDINet-RGB", "edinet-rgb", "--model edinet --input rgb"),
     ("edinet_d.pt", "EDINet-D", "edinet-d", "--model edinet --input d"),
-    ("ggcnn.pt", "GG-CNN-RGBD", "ggcnn", "--model ggcnn --input rgbd"),
+    ("ggcnn.pt", "GG-CNN-D (as published)", "ggcnn", "--model ggcnn --input d"),
     ("grconvnet.pt", "GR-ConvNet-RGBD", "grconvnet", "--model grconvnet --input rgbd"),
 ]
 
