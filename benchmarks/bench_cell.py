@@ -36,7 +36,7 @@ def main(argv: list[str] | None = None) -> int:
     from simgrasp.policies.oracle import OracleConfig, oracle_grasps
     from simgrasp.robot import HOME, Q_MAX, Q_MIN, fk, ik
     from simgrasp.simulation import Cell
-    from simgrasp.trial import random_upright_pose
+    from simgrasp.objects.placement import place_single
 
     t = time.perf_counter()
     cell = Cell([box()])
@@ -48,9 +48,7 @@ def main(argv: list[str] | None = None) -> int:
     for seed in range(args.trials):
         t0 = time.perf_counter()
         cell.reset()
-        pos, quat = random_upright_pose(cell, "box", np.random.default_rng(seed))
-        cell.set_object_pose("box", pos, quat)
-        cell.settle(2.0)
+        place_single(cell, "box", np.random.default_rng(seed))
         t1 = time.perf_counter()
         cell.observe()
         t2 = time.perf_counter()

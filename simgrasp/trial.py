@@ -25,23 +25,6 @@ class TrialResult:
     pose: tuple[np.ndarray, np.ndarray]
 
 
-def random_upright_pose(cell, name: str, rng: np.random.Generator, margin: float | None = None):
-    """Position uniform in the workspace (kept ``margin`` from its edges) and yaw uniform, resting on the table.
-
-    The default margin is the object's largest horizontal radius, so the whole
-    object lies inside the marked square.
-    """
-    v = cell.object_vertices_world(name) - cell.object_pose(name)[0]
-    if margin is None:
-        margin = float(np.max(np.linalg.norm(v[:, :2], axis=1)))
-    (x0, x1), (y0, y1) = cell.workspace.bounds
-    x = rng.uniform(x0 + margin, x1 - margin)
-    y = rng.uniform(y0 + margin, y1 - margin)
-    yaw = rng.uniform(-np.pi, np.pi)
-    quat = np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
-    return np.array([x, y, cell.resting_height(name, quat) + 0.001]), quat
-
-
 def make_policy(policy, mu: float = 0.4, checkpoint: str | None = None):
     """A :class:`~simgrasp.policies.base.Policy` from a name (the bench's registry: oracle, networks,
     module:function) or the policy itself; SimgraspError for an unknown name."""
@@ -57,6 +40,7 @@ def run_trial(obj: ObjectSpec, seed: int, policy="oracle", mu: float = 0.4, cell
 
     ``policy``: a name for :func:`make_policy` or a Policy; its best grasp is executed.
     """
+    from simgrasp.objects.placement import place_single
     from simgrasp.simulation import Cell, SimulationError
 
     t0 = time.perf_counter()
@@ -65,11 +49,12 @@ def run_trial(obj: ObjectSpec, seed: int, policy="oracle", mu: float = 0.4, cell
     name = obj.name
     cell.reset()
     rng = np.random.default_rng(seed)
-    pos, quat = random_upright_pose(cell, name, rng)
-    cell.set_object_pose(name, pos, quat)
     try:
-        settled = cell.settle(2.0)
+        # The same placement as ``simgrasp bench single``: one way to put an object down.
+        placed = place_single(cell, name, rng)
+        pos, quat, settled = np.asarray(placed.pos), np.asarray(placed.quat), placed.settled
     except SimulationError as exc:
+        pos, quat = cell.object_pose(name)
         out = Outcome(target=name, sim_error=True, error=str(exc))
         return TrialResult(out, None, cell.observe(), (pos, quat))
     obs = cell.observe()
