@@ -76,10 +76,21 @@ def add_gripper_actuator(
         raise ValueError(f"spec has no tendon {tendon!r}: is the Franka Hand in it?")
     if spec.actuator(name) is not None:
         raise ValueError(f"spec already has an actuator {name!r}")
+    return add_position_servo(spec, name, mujoco.mjtTrn.mjTRN_TENDON, tendon, kp, kv, force_limit,
+                              ctrlrange=(0.0, MAX_WIDTH))
+
+
+def add_position_servo(spec: mujoco.MjSpec, name: str, trntype: mujoco.mjtTrn, target: str, kp: float, kv: float,
+                       force_limit: float, ctrlrange: tuple[float, float] | None = None) -> mujoco.MjsActuator:
+    """A force-limited PD position actuator: ``F = clip(kp (ctrl - x) - kv dx/dt, +-force_limit)``.
+
+    Shared by the gripper and the free-floating hand's carrier joints (dataset
+    generator), so both servos are built the same way.
+    """
     act = spec.add_actuator()
     act.name = name
-    act.trntype = mujoco.mjtTrn.mjTRN_TENDON
-    act.target = tendon
+    act.trntype = trntype
+    act.target = target
     act.gaintype = mujoco.mjtGain.mjGAIN_FIXED
     act.biastype = mujoco.mjtBias.mjBIAS_AFFINE
     gain = np.zeros(len(act.gainprm))
@@ -88,8 +99,9 @@ def add_gripper_actuator(
     bias[1], bias[2] = -kp, -kv
     act.gainprm = gain
     act.biasprm = bias
-    act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
-    act.ctrlrange = np.array([0.0, MAX_WIDTH])
+    if ctrlrange is not None:
+        act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
+        act.ctrlrange = np.array(ctrlrange, float)
     act.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
     act.forcerange = np.array([-force_limit, force_limit])
     return act

@@ -135,20 +135,9 @@ class Rig:
                 b.gravcomp = 1.0
         gripper.add_gripper_actuator(spec, tendon=PREFIX + gripper.TENDON)
         for axis_name in ("x", "y", "z", "yaw"):
-            a = spec.add_actuator()
-            a.name = f"carrier_{axis_name}"
-            a.trntype = mujoco.mjtTrn.mjTRN_JOINT
-            a.target = f"carrier_{axis_name}"
             kp, kv, lim = (YAW_KP, YAW_KV, YAW_TORQUE) if axis_name == "yaw" else (SLIDE_KP, SLIDE_KV, SLIDE_FORCE)
-            a.gaintype = mujoco.mjtGain.mjGAIN_FIXED
-            a.biastype = mujoco.mjtBias.mjBIAS_AFFINE
-            g = np.zeros(len(a.gainprm))
-            g[0] = kp
-            bprm = np.zeros(len(a.biasprm))
-            bprm[1], bprm[2] = -kp, -kv
-            a.gainprm, a.biasprm = g, bprm
-            a.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
-            a.forcerange = np.array([-lim, lim])
+            gripper.add_position_servo(spec, f"carrier_{axis_name}", mujoco.mjtTrn.mjTRN_JOINT,
+                                       f"carrier_{axis_name}", kp, kv, lim)
 
         self.objects = list(objects)
         for o in self.objects:
