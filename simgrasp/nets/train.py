@@ -137,9 +137,13 @@ def _git_commit() -> str | None:
 def _dataset_manifest(root: Path) -> dict | None:
     p = root / "manifest.json"
     try:
-        return json.loads(p.read_text()) if p.is_file() else None
+        man = json.loads(p.read_text()) if p.is_file() else None
     except (OSError, ValueError):
         return None
+    if isinstance(man, dict):
+        # The per-scene list is in the dataset folder; a checkpoint needs the seed, config and totals.
+        man = {k: v for k, v in man.items() if k != "scenes"}
+    return man
 
 
 def _epoch_generator(seed: int, epoch: int) -> torch.Generator:
