@@ -18,6 +18,9 @@ def register(sub) -> None:
     p.add_argument("--split", default=None, choices=["image", "object"],
                    help="must match the checkpoint's training split (default: the checkpoint's)")
     p.add_argument("--fold", default="test", choices=["test", "val", "train"], help="fold to score (default test)")
+    p.add_argument("--jaw", default="model", choices=["model", "ratio"],
+                   help="jaw size of the scored rectangle: the checkpoint's (the training labels' one jaw, "
+                        "default) or width / 2 (the GG-CNN / GR-ConvNet convention)")
     p.add_argument("--batch-size", type=int, default=8)
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--json", action="store_true", help="print JSON (with per-image best Jaccard index)")
@@ -28,7 +31,7 @@ def run(args: argparse.Namespace) -> int:
     from simgrasp.nets.evaluate import evaluate_checkpoint, format_table3
 
     res = evaluate_checkpoint(args.data, args.checkpoint, split=args.split, fold=args.fold,
-                              batch_size=args.batch_size, threads=args.threads)
+                              batch_size=args.batch_size, threads=args.threads, jaw=args.jaw)
     if args.json:
         d = res.to_dict()
         d["checkpoint"] = str(args.checkpoint)

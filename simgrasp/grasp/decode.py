@@ -79,14 +79,16 @@ def centre_of_plateau(q: np.ndarray, r: int, c: int, tol: float = 1e-3, radius: 
 
 def decode(q, cos, sin, width, width_scale: float, n_grasps: int = 1, sigma: float = 2.0,
            min_distance: int = 20, threshold: float = 0.2, mu: float = DEFAULT_MU,
-           jaw_ratio: float = DEFAULT_JAW_RATIO) -> list[Grasp]:
+           jaw_ratio: float = DEFAULT_JAW_RATIO, jaw_length: float | None = None) -> list[Grasp]:
     """Grasps from the four output maps (each (H, W), (1, H, W) or (1, 1, H, W); numpy or torch).
 
     ``n_grasps == 1``: the global maximum of smoothed Q, always returned (an
     image always gets a top grasp to score).  ``n_grasps > 1``: local maxima
     above ``threshold``, at most ``n_grasps``.  Sorted by quality, best first.
     ``length`` (the jaw size, used to draw and score the rectangle) is
-    ``jaw_ratio * width_open``.  A peak on a flat top (within 1e-3) is moved
+    ``jaw_length`` px when given (a gripper whose jaws have one size, as in
+    simgrasp's own data), else ``jaw_ratio * width_open`` (the GG-CNN /
+    GR-ConvNet convention for hand-labelled data).  A peak on a flat top (within 1e-3) is moved
     to the top's middle (:func:`centre_of_plateau`).
     """
     qs = smooth_quality(q, sigma)
@@ -110,5 +112,6 @@ def decode(q, cos, sin, width, width_scale: float, n_grasps: int = 1, sigma: flo
         a = float(wrap_angle(0.5 * np.arctan2(s[r, col], c[r, col])))
         wo = float(max(w[r, col], 0.0) * width_scale)
         out.append(Grasp(x=float(col), y=float(r), angle=a, width_open=wo, width_close=mu * wo,
-                         quality=float(qs[r, col]), length=jaw_ratio * wo))
+                         quality=float(qs[r, col]),
+                         length=float(jaw_length) if jaw_length else jaw_ratio * wo))
     return out

@@ -10,6 +10,17 @@ within 30 deg and a Jaccard index above the threshold with some label.
 :func:`evaluate_checkpoint` recomputes the train/val/test split from the
 seed, mode and fractions stored in the checkpoint, checks that the test fold
 holds the same samples as when training held it out, and scores that fold.
+
+Jaw size.  The networks predict an opening width, not a jaw size, so the
+scored rectangle's other side is a convention.  Hand-labelled Cornell
+rectangles vary in jaw size and GG-CNN / GR-ConvNet score ``width / 2``;
+simgrasp's generator labels every grasp with the one jaw of its gripper
+(about 15 of 640 px), so a ``width / 2`` rectangle is twice as long as any
+label and even a perfect grasp scores a Jaccard index of only 0.5.
+:func:`label_jaw_length` takes the jaw size from the *training* fold's labels
+when they share one (spread under :data:`JAW_CV_MAX`); training stores it in
+the checkpoint's decoding settings, and ``jaw="ratio"`` scores the
+``width / 2`` convention instead for comparison.
 """
 from __future__ import annotations
 
@@ -30,17 +41,54 @@ from simgrasp.nets.losses import grasp_loss
 
 SPLIT_LABEL = {"image": "IW", "object": "OW"}
 
+#: Largest coefficient of variation of the labelled jaw sizes for them to count as one gripper's jaw.
+JAW_CV_MAX = 0.15
+
+
+def label_jaw_length(dataset: GraspDataset) -> float | None:
+    """Median labelled jaw size (network px) over ``dataset``, or None when the labels do not share one."""
+    from simgrasp.grasp.rect import rects_to_params
+
+    lengths = [rects_to_params(r)[4] for r in (dataset.rects(i) for i in range(len(dataset))) if len(r)]
+    if not lengths:
+        return None
+    ln = np.concatenate(lengths)
+    med = float(np.median(ln))
+    if med <= 0 or float(np.std(ln)) / med > JAW_CV_MAX:
+        return None
+    return round(med, 3)
+
 
 @dataclass
 class EvalResult:
     accuracy: dict[float, float]  # Jaccard threshold -> share of images correct
-    n_images: int
+    n_images: int  # images scored: those with at least one labelled grasp
     loss: float | None = None
     best_iou: list[float] = field(default_factory=list)  # per image: best Jaccard index within 30 deg
     split: str | None = None
     fold: str = "test"
     model: dict | None = None
     dataset: str | None = None
+    decode: dict | None = None  # the decoding settings scored with (jaw size included)
+    n_unlabelled: int = 0  # images of the fold without a labelled grasp: no rectangle can match there, not scored
+    nearest: list[tuple[float, float]] = field(default_factory=list)  # per image: (px to the nearest label
+    # centre, deg between the top grasp and that label), to tell a wrong place from a wrong angle
+
+    def failure_modes(self, threshold: float = 0.25, near_px: float = 5.0, angle_deg: float = 30.0) -> dict:
+        """How the images that miss at ``threshold`` miss: counts of wrong angle on a labelled spot
+        (centre within ``near_px`` of a label's, angle off by more than ``angle_deg``), right spot and
+        angle but too little overlap (width or offset), and a spot away from every label."""
+        modes = {"wrong_angle": 0, "low_overlap": 0, "elsewhere": 0}
+        for iou, (d, a) in zip(self.best_iou, self.nearest):
+            if iou > threshold:
+                continue
+            if d > near_px:
+                modes["elsewhere"] += 1
+            elif a > angle_deg:
+                modes["wrong_angle"] += 1
+            else:
+                modes["low_overlap"] += 1
+        return modes
 
     def to_dict(self) -> dict:
         d = asdict(self)
@@ -52,14 +100,19 @@ def evaluate_net(net: nn.Module, dataset: GraspDataset, decode_kw: dict | None =
                  with_loss: bool = False, q_loss: str = "smooth_l1", loss_mask: str = "all",
                  thresholds=THRESHOLDS,
                  angle_deg: float = 30.0) -> EvalResult:
-    """Accuracy (and mean loss) of ``net`` on every item of ``dataset`` (which must not augment)."""
+    """Accuracy (and mean loss) of ``net`` on ``dataset`` (which must not augment).
+
+    Images without a labelled grasp (a generated scene whose every candidate
+    failed in the physics) are not scored, as Jacquard holds no such image;
+    they still count in the loss, and ``n_unlabelled`` says how many there were.
+    """
     if dataset.augment:
         raise ValueError("evaluation data must not be augmented")
     cfg: PreprocessConfig = dataset.cfg
     was_training = net.training
     net.eval()
     loader = DataLoader(dataset, batch_size=batch_size, shuffle=False)
-    best, losses, weights = [], [], []
+    best, losses, weights, unlabelled, nearest = [], [], [], 0, []
     with torch.inference_mode():
         for batch in loader:
             out = net(batch["x"])
@@ -69,13 +122,30 @@ def evaluate_net(net: nn.Module, dataset: GraspDataset, decode_kw: dict | None =
                 weights.append(len(batch["x"]))
             maps = {k: v.numpy() for k, v in out.items()}
             for b, i in enumerate(batch["index"].tolist()):
+                rects = dataset.rects(i)
+                if len(rects) == 0:
+                    unlabelled += 1
+                    continue
                 g = top_grasp(maps, b, cfg.width_scale, decode_kw)
-                best.append(max_iou(g, dataset.rects(i), angle_deg))
+                best.append(max_iou(g, rects, angle_deg))
+                nearest.append(_nearest_label(g, rects))
     net.train(was_training)
     iou = np.asarray(best)
+    if len(iou) == 0:
+        raise SimgraspError("no image of this fold has a labelled grasp: nothing to score")
     acc = {float(t): float(np.mean(iou > t)) for t in thresholds}
     loss = float(np.average(losses, weights=weights)) if with_loss else None
-    return EvalResult(accuracy=acc, n_images=len(iou), loss=loss, best_iou=[float(v) for v in iou])
+    return EvalResult(accuracy=acc, n_images=len(iou), loss=loss, best_iou=[float(v) for v in iou],
+                      n_unlabelled=unlabelled, nearest=nearest)
+
+
+def _nearest_label(g: Grasp, rects: np.ndarray) -> tuple[float, float]:
+    from simgrasp.grasp.rect import angle_diff, rects_to_params
+
+    x, y, a, _, _ = rects_to_params(rects)
+    d = np.hypot(x - g.x, y - g.y)
+    k = int(np.argmin(d))
+    return float(d[k]), float(np.rad2deg(angle_diff(g.angle, a[k])))
 
 
 def top_grasp(maps: dict[str, np.ndarray], b: int, width_scale: float, decode_kw: dict | None = None) -> Grasp:
@@ -85,8 +155,15 @@ def top_grasp(maps: dict[str, np.ndarray], b: int, width_scale: float, decode_kw
 
 
 def evaluate_checkpoint(data: str, checkpoint: str, split: str | None = None, fold: str = "test",
-                        batch_size: int = 8, threads: int | None = None) -> EvalResult:
-    """Score a checkpoint on the fold of ``data`` that its training held out (see module doc)."""
+                        batch_size: int = 8, threads: int | None = None, jaw: str = "model") -> EvalResult:
+    """Score a checkpoint on the fold of ``data`` that its training held out (see module doc).
+
+    ``jaw``: ``"model"`` scores with the checkpoint's decoding settings (a
+    checkpoint from before jaw sizes were stored gets its training fold's,
+    :func:`label_jaw_length`); ``"ratio"`` with ``width / 2`` rectangles.
+    """
+    if jaw not in ("model", "ratio"):
+        raise SimgraspError(f"jaw must be 'model' or 'ratio', got {jaw!r}")
     from simgrasp.nets.checkpoint import load_checkpoint
     from simgrasp.nets.detector import Detector
     from simgrasp.nets.train import dataset_split, open_dataset
@@ -114,7 +191,13 @@ def evaluate_checkpoint(data: str, checkpoint: str, split: str | None = None, fo
     cfg = PreprocessConfig.from_dict(ck.preprocess)
     ds = GraspDataset(reader, folds[fold], cfg, augment=False)
     det = Detector.from_checkpoint(ck, channels_last=False)
-    res = evaluate_net(det.net, ds, ck.decode, batch_size=batch_size)
+    decode_kw = dict(ck.decode)
+    if jaw == "ratio":
+        decode_kw["jaw_length"] = None
+    elif "jaw_length" not in decode_kw:
+        decode_kw["jaw_length"] = label_jaw_length(GraspDataset(reader, folds["train"], cfg, augment=False))
+    res = evaluate_net(det.net, ds, decode_kw, batch_size=batch_size)
+    res.decode = decode_kw
     res.split, res.fold, res.model, res.dataset = sp["mode"], fold, ck.model.to_dict(), str(data)
     return res
 
@@ -134,7 +217,10 @@ def format_table3(res: EvalResult) -> str:
     label = model_label(res.model) if res.model else "model"
     split = SPLIT_LABEL.get(res.split or "", res.split or "?")
     lines = [
-        f"{label} on {res.dataset}: {res.fold} fold, {split} split, {res.n_images} images",
+        f"{label} on {res.dataset}: {res.fold} fold, {split} split, {res.n_images} images"
+        + (f" ({res.n_unlabelled} without a labelled grasp not scored)" if res.n_unlabelled else "")
+        + (f", jaw {res.decode['jaw_length']:.1f} px" if res.decode and res.decode.get("jaw_length")
+           else ", jaw = width / 2"),
         f"{'Model':<24}{'Splitting':<11}" + "Jaccard index".center(8 * len(ths)),
         " " * 35 + "".join(f"{t:>8.2f}" for t in ths),
         f"{label:<24}{split + ' (%)':<11}" + "".join(f"{100 * res.accuracy[t]:>8.1f}" for t in ths),

@@ -162,7 +162,7 @@ def train(cfg: TrainConfig, resume: bool = False, progress: bool = True, command
     """Train (or resume) a run into ``cfg.out``; returns the run folder and its log."""
     from simgrasp.data.dataset import GraspDataset
     from simgrasp.data.preprocess import PreprocessConfig
-    from simgrasp.nets.evaluate import evaluate_net
+    from simgrasp.nets.evaluate import evaluate_net, label_jaw_length
 
     if cfg.threads:
         torch.set_num_threads(int(cfg.threads))
@@ -233,7 +233,7 @@ def train(cfg: TrainConfig, resume: bool = False, progress: bool = True, command
     base = dict(model=model_cfg, input_size=cfg.size, preprocess=pre.to_dict(),
                 target={"region_frac": pre.region_frac, "width_scale": pre.width_scale, "q_loss": cfg.q_loss,
                         "loss_mask": cfg.loss_mask},
-                decode=_decode_defaults())
+                decode={**_decode_defaults(), "jaw_length": label_jaw_length(train_ds)})
 
     bar = None
     if progress:
