@@ -24,6 +24,7 @@ from simgrasp.grasp.metric import THRESHOLDS  # noqa: E402
 from simgrasp.nets.checkpoint import load_checkpoint  # noqa: E402
 from simgrasp.nets.evaluate import SPLIT_LABEL, evaluate_checkpoint, model_label  # noqa: E402
 from simgrasp.nets.latency import run_latency  # noqa: E402
+from simgrasp.nets.sgt import sgt_checkpoint  # noqa: E402
 
 #: The shipped models, in the order of the paper's tables, with the policy name that uses each.
 SHIPPED = [
@@ -86,11 +87,12 @@ def main(argv: list[str] | None = None) -> int:
         label = label or model_label(ck.model.to_dict())
         res = evaluate_checkpoint(args.data, str(path), threads=2)
         ratio = evaluate_checkpoint(args.data, str(path), threads=2, jaw="ratio")
-        scored.append(dict(label=label, res=res, ratio=ratio, shipped=shipped, path=path))
+        sgt = sgt_checkpoint(args.data, str(path), threads=2)
+        scored.append(dict(label=label, res=res, ratio=ratio, sgt=sgt, shipped=shipped, path=path))
         if policy is not None:
             lat = run_latency([ck.model.name], checkpoints={ck.model.name: str(path)}, repeats=args.repeats,
                               threads=2)[0]
-            cards[label] = dict(path=path, policy=policy, flags=flags, ck=ck, res=res, lat=lat)
+            cards[label] = dict(path=path, policy=policy, flags=flags, ck=ck, res=res, lat=lat, sgt=sgt)
         elif label in cards:
             cards[label]["iw"] = res
 
@@ -130,6 +132,23 @@ def main(argv: list[str] | None = None) -> int:
             "higher thresholds fall off:", "", f"| model | split | test images |{th}", sep]
     for e in scored:
         out.append(_row(e["label"], e["ratio"], "" if e["shipped"] else " (not shipped)"))
+    out += ["", "### Judged by the physics instead: simulated grasp trials (Jacquard's SGT)", "",
+            "Each test scene is rebuilt (objects from the generator's seed, their settled poses from "
+            "`_scene.json`) and the top grasp the rectangle metric scored is executed by the free hand that made "
+            "the labels, opened to the predicted w_o, closing towards 0.4 w_o, with the same success rule "
+            "(`simgrasp eval --sgt`). Replaying the labels themselves this way lifts the object again "
+            "(`tests/test_nets_sgt.py`). Rect hit / SGT success cross-tabulates the two verdicts per image.", "",
+            "| model | split | scenes | SGT success (%) | rect hit, lifts | rect hit, fails | rect miss, lifts | "
+            "rect miss, fails | failures by status |", "|---|---|---|---|---|---|---|---|---|"]
+    for e in scored:
+        res, sg = e["res"], e["sgt"]
+        hits = [v > 0.25 for v in res.best_iou]
+        lifts = [r["success"] for r in sg.per_scene]
+        xt = [sum(1 for h, l in zip(hits, lifts) if h == a and l == b) for a, b in
+              ((True, True), (True, False), (False, True), (False, False))]
+        fails = ", ".join(f"{k} {v}" for k, v in sorted(sg.statuses.items()) if k != "success")
+        out.append(f"| {e['label']} | {SPLIT_LABEL[res.split]} | {sg.n_scenes} | {100 * sg.success_rate:.1f} | "
+                   + " | ".join(str(v) for v in xt) + f" | {fails} |")
     out += ["", "### How the top grasps miss (Jaccard 0.25)", "",
             "A miss is at a labelled spot with the wrong angle (its centre within 5 network px of a label "
             "centre, more than 30 deg off it), at a labelled spot and angle with too little overlap, or "
@@ -158,9 +177,14 @@ def main(argv: list[str] | None = None) -> int:
             out.append(f"| {label} (paper, Cornell) | {split} | |" + "".join(f" {_pct(v)} |" for v in vals))
     out += ["", "## The paper's, on Jacquard (table 4, Jaccard 0.25)", "", "| model | accuracy (%) |", "|---|---|"]
     out += [f"| {k} (paper, Jacquard) | {v:.1f} |" for k, v in PAPER_JACQUARD.items()]
+    n_samples = next((c["ck"].provenance.get("n_samples") for c in cards.values() if c["ck"] is not None), "?")
     out += ["", "## Weak points", "",
-            "- The test folds are small (about 120 images) and the dataset is 1,200 scenes, trained for 12 "
-            "epochs on a 2-core CPU (the paper: Cornell/Jacquard, 110 epochs on a GPU).",
+            f"- The test folds are small (about {scored[0]['res'].n_images if scored else '?'} images), the dataset "
+            f"is {n_samples} scenes "
+            "and the models were trained on a 2-core CPU for "
+            + ", ".join(f"{c['ck'].provenance['train_config']['epochs']} epochs ({label})" for label, c in cards.items()
+                        if c["ck"] is not None)
+            + " (the paper: Cornell/Jacquard, 110 epochs on a GPU).",
             "- Labels are sparse: each scene has 32 sampled candidates, of which the physics keeps the ones that "
             "lift. A spot graspable at every yaw is labelled at a few yaws only, so a sound grasp at another "
             "yaw is scored as a miss (the 'wrong angle' column), and GG-CNN-style targets average the "
@@ -206,6 +230,8 @@ def main(argv: list[str] | None = None) -> int:
             (f"- image-wise twin `models/iw/{path.name}` ({iw.n_images} images): "
              + ", ".join(f"{100 * iw.accuracy[t]:.1f}% at {t:.2f}" for t in THRESHOLDS)) if iw is not None else
             f"- image-wise: not trained yet (`simgrasp train ... {flags} --split image --out runs/train/{path.stem}_iw`)",
+            f"- simulated grasp trials of the top grasp on the same test scenes: {100 * c['sgt'].success_rate:.1f}% "
+            f"of {c['sgt'].n_scenes} lift their object",
             f"- latency of the whole pipeline (640x480 frame -> grasp), 2 threads: median {lat.median_ms:.1f} ms, "
             f"p90 {lat.p90_ms:.1f} ms",
             "",

@@ -21,6 +21,9 @@ def register(sub) -> None:
     p.add_argument("--jaw", default="model", choices=["model", "ratio"],
                    help="jaw size of the scored rectangle: the checkpoint's (the training labels' one jaw, "
                         "default) or width / 2 (the GG-CNN / GR-ConvNet convention)")
+    p.add_argument("--sgt", action="store_true",
+                   help="also try each top grasp in the physics on the rebuilt scene (simulated grasp trial, "
+                        "Jacquard's SGT metric; simgrasp-generated datasets only)")
     p.add_argument("--batch-size", type=int, default=8)
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--json", action="store_true", help="print JSON (with per-image best Jaccard index)")
@@ -32,10 +35,21 @@ def run(args: argparse.Namespace) -> int:
 
     res = evaluate_checkpoint(args.data, args.checkpoint, split=args.split, fold=args.fold,
                               batch_size=args.batch_size, threads=args.threads, jaw=args.jaw)
+    sgt = None
+    if args.sgt:
+        from simgrasp.nets.sgt import sgt_checkpoint
+
+        sgt = sgt_checkpoint(args.data, args.checkpoint, fold=args.fold, threads=args.threads)
     if args.json:
         d = res.to_dict()
         d["checkpoint"] = str(args.checkpoint)
+        if sgt is not None:
+            d["sgt"] = {"success_rate": sgt.success_rate, "n_scenes": sgt.n_scenes, "statuses": sgt.statuses,
+                        "per_scene": sgt.per_scene}
         print(json.dumps(d, indent=2))
     else:
         print(format_table3(res))
+        if sgt is not None:
+            print(f"simulated grasp trials of the top grasp: {100 * sgt.success_rate:.1f}% of {sgt.n_scenes} scenes "
+                  f"lift their object ({', '.join(f'{k} {v}' for k, v in sorted(sgt.statuses.items()))})")
     return 0

@@ -31,7 +31,8 @@ def register(sub) -> None:
     p.add_argument("--split", default="image", choices=["image", "object"], help="image- or object-wise split")
     p.add_argument("--fractions", default="0.8,0.1,0.1", help="train,val,test shares (default 0.8,0.1,0.1)")
     p.add_argument("--depth", default=None, help="which depth: Jacquard format perfect|stereo (default "
-                   "perfect), Cornell auto|tiff|pcd (default auto)")
+                   "stereo, the noisy one, for a dataset simgrasp generated with depth noise, else perfect), "
+                   "Cornell auto|tiff|pcd (default auto)")
     p.add_argument("--object-map", default=None, help="Cornell only: file of '<image number> <object id>' "
                    "lines, for object-wise splits")
     p.add_argument("--width-scale", type=float, default=None, help="opening width (network px) mapped to 1.0 "

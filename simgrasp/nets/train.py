@@ -96,6 +96,25 @@ class TrainConfig:
         return cls(**{k: v for k, v in d.items() if k in known})
 
 
+def default_depth(data: str) -> str | None:
+    """The depth to train on when none is named: the noisy one of a simgrasp dataset made with noise.
+
+    ``simgrasp dataset generate`` writes perfect and noisy ("stereo") depth;
+    networks train on the noisy one so that they do not learn from perfect
+    depth and the invalid-depth handling of preprocessing is exercised
+    (issue 6).  Other datasets keep their reader's default.
+    """
+    p = Path(data) / "manifest.json"
+    try:
+        man = json.loads(p.read_text()) if p.is_file() else None
+    except (OSError, ValueError):
+        return None
+    cfg = man.get("config") if isinstance(man, dict) else None
+    if isinstance(cfg, dict) and cfg.get("noise") and "generator_version" in man:
+        return "stereo"
+    return None
+
+
 def open_dataset(data: str, depth: str | None = None, object_map: str | None = None):
     """The reader of a dataset folder with the given reader options (shared by training and evaluation)."""
     from simgrasp.data import open_reader
@@ -166,6 +185,8 @@ def train(cfg: TrainConfig, resume: bool = False, progress: bool = True, command
 
     if cfg.threads:
         torch.set_num_threads(int(cfg.threads))
+    if cfg.depth is None:
+        cfg.depth = default_depth(cfg.data)
     out = Path(cfg.out)
     last = out / "last.pt"
     if last.exists() and not resume:
