@@ -136,8 +136,9 @@ def main(argv: list[str] | None = None) -> int:
             "Each test scene is rebuilt (objects from the generator's seed, their settled poses from "
             "`_scene.json`) and the top grasp the rectangle metric scored is executed by the free hand that made "
             "the labels, opened to the predicted w_o, closing towards 0.4 w_o, with the same success rule "
-            "(`simgrasp eval --sgt`). Replaying the labels themselves this way lifts the object again "
-            "(`tests/test_nets_sgt.py`). Rect hit / SGT success cross-tabulates the two verdicts per image.", "",
+            "(`simgrasp eval --sgt`). The last row replays each scene's first label the same way: labels were "
+            "verified in this physics, so it checks the replay. Rect hit / SGT success cross-tabulates the two "
+            "verdicts per image.", "",
             "| model | split | scenes | SGT success (%) | rect hit, lifts | rect hit, fails | rect miss, lifts | "
             "rect miss, fails | failures by status |", "|---|---|---|---|---|---|---|---|---|"]
     for e in scored:
@@ -146,9 +147,13 @@ def main(argv: list[str] | None = None) -> int:
         lifts = [r["success"] for r in sg.per_scene]
         xt = [sum(1 for h, l in zip(hits, lifts) if h == a and l == b) for a, b in
               ((True, True), (True, False), (False, True), (False, False))]
-        fails = ", ".join(f"{k} {v}" for k, v in sorted(sg.statuses.items()) if k != "success")
         out.append(f"| {e['label']} | {SPLIT_LABEL[res.split]} | {sg.n_scenes} | {100 * sg.success_rate:.1f} | "
-                   + " | ".join(str(v) for v in xt) + f" | {fails} |")
+                   + " | ".join(str(v) for v in xt) + f" | {_fails(sg)} |")
+    ref = next((e for e in scored if e["label"] == "EDINet-RGBD" and e["shipped"]), None)
+    if ref is not None:
+        lab = sgt_checkpoint(args.data, str(ref["path"]), threads=2, labels=True)
+        out.append(f"| first labelled grasp of each scene (the replay's check) | {SPLIT_LABEL[ref['res'].split]} | "
+                   f"{lab.n_scenes} | {100 * lab.success_rate:.1f} | - | - | - | - | {_fails(lab)} |")
     out += ["", "### How the top grasps miss (Jaccard 0.25)", "",
             "A miss is at a labelled spot with the wrong angle (its centre within 5 network px of a label "
             "centre, more than 30 deg off it), at a labelled spot and angle with too little overlap, or "
@@ -239,6 +244,10 @@ def main(argv: list[str] | None = None) -> int:
     (ROOT / "models" / "README.md").write_text("\n".join(mc))
     print((ROOT / "experiments" / "rectangle_accuracy.md").read_text())
     return 0
+
+
+def _fails(sg) -> str:
+    return ", ".join(f"{k} {v}" for k, v in sorted(sg.statuses.items()) if k != "success") or "none"
 
 
 def noise_band(a, b, t: float = 0.25) -> float:

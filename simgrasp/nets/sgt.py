@@ -104,8 +104,13 @@ class SceneReplay:
         return {"success": bool(res.success), "status": res.status, "target": target}
 
 
-def sgt_checkpoint(data: str, checkpoint: str, fold: str = "test", threads: int | None = None) -> SGTResult:
-    """SGT success rate of a checkpoint's top grasp over the fold its training held out."""
+def sgt_checkpoint(data: str, checkpoint: str, fold: str = "test", threads: int | None = None,
+                   labels: bool = False) -> SGTResult:
+    """SGT success rate of a checkpoint's top grasp over the fold its training held out.
+
+    ``labels=True`` tries each scene's first labelled grasp instead of the
+    network's (a check of the replay: labels were verified in this physics).
+    """
     import torch
 
     from simgrasp.data.jacquard import DEPTH_SUFFIX
@@ -136,7 +141,12 @@ def sgt_checkpoint(data: str, checkpoint: str, fold: str = "test", threads: int 
             raise SimgraspError(f"{reader.sample_ids[j]}: no camera.json; cannot map its grasp to the world")
         oid, sid = s.object_id, s.sample_id
         perfect = read_depth_tiff(root / oid / f"{sid}{DEPTH_SUFFIX['perfect']}")
-        (g,) = det(s.rgb, s.depth, K=s.camera.K, n=1)
+        if labels:
+            from simgrasp.grasp.rect import rect_to_grasp
+
+            g = rect_to_grasp(s.rects[0])
+        else:
+            (g,) = det(s.rgb, s.depth, K=s.camera.K, n=1)
         rec = SceneReplay(root, oid, sid, cfg).try_grasp(g, s.rgb, perfect, s.camera)
         statuses[rec["status"]] = statuses.get(rec["status"], 0) + 1
         per_scene.append({"sample": reader.sample_ids[j], **rec})
