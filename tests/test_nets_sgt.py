@@ -40,3 +40,24 @@ def test_labelled_grasps_succeed_again_and_the_bare_table_holds_nothing(dataset)
 def test_a_dataset_without_manifest_is_refused(tmp_path):
     with pytest.raises(SimgraspError, match="manifest"):
         SceneReplay(tmp_path, "g", "000000")
+
+
+def test_checkpoint_trials_cover_its_held_out_fold(dataset, tmp_path, capsys):
+    import json
+
+    from simgrasp.nets.sgt import sgt_checkpoint
+
+    run = tmp_path / "run"
+    assert main(["train", "--data", str(dataset), "--out", str(run), "--model", "ggcnn", "--input", "d",
+                 "--size", "64", "--epochs", "1", "--batch-size", "2", "--threads", "1", "--split", "image",
+                 "--fractions", "0.34,0.33,0.33", "--quiet"]) == 0
+    ck = str(run / "best.pt")
+    labels = sgt_checkpoint(str(dataset), ck, fold="train", labels=True)
+    assert labels.n_scenes >= 1 and labels.success_rate == 1.0  # each scene's first label lifts again
+    net = sgt_checkpoint(str(dataset), ck, fold="train")
+    assert net.n_scenes == labels.n_scenes and sum(net.statuses.values()) == net.n_scenes
+    capsys.readouterr()
+    assert main(["eval", "--data", str(dataset), "--checkpoint", ck, "--fold", "train", "--sgt", "--json",
+                 "--threads", "1"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["sgt"]["n_scenes"] == net.n_scenes and out["sgt"]["success_rate"] == net.success_rate
