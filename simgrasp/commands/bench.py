@@ -169,8 +169,17 @@ def run(args: argparse.Namespace) -> int:
     module = {"single": single, "clutter": clutter, "mu-sweep": mu_sweep}[args.protocol]
     summary = module.run(run_cfg, ctx, out, args.workers, cmd, progress=not args.no_progress)
     print(headline(summary))
-    print(f"report: {out / 'report.md'}")
+    report = out / "report.md"
+    if report.is_file():
+        print(headline_tables(report.read_text()))
+    print(f"report: {report}")
     return 0
+
+
+def headline_tables(report: str) -> str:
+    """The report's first two sections (the paper-shaped table and the overall outcomes), for the terminal."""
+    parts = report.split("\n## ")
+    return "\n".join("## " + p.strip() + "\n" for p in parts[1:3])
 
 
 def headline(s: dict) -> str:
