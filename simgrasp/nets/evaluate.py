@@ -166,11 +166,35 @@ def evaluate_checkpoint(data: str, checkpoint: str, split: str | None = None, fo
         raise SimgraspError(f"jaw must be 'model' or 'ratio', got {jaw!r}")
     from simgrasp.nets.checkpoint import load_checkpoint
     from simgrasp.nets.detector import Detector
-    from simgrasp.nets.train import dataset_split, open_dataset
 
     if threads:
         torch.set_num_threads(int(threads))
     ck = load_checkpoint(checkpoint)
+    reader, folds = held_out_folds(data, checkpoint, ck, fold, split)
+    sp = ck.provenance["split"]
+    cfg = PreprocessConfig.from_dict(ck.preprocess)
+    ds = GraspDataset(reader, folds[fold], cfg, augment=False)
+    det = Detector.from_checkpoint(ck, channels_last=False)
+    decode_kw = dict(ck.decode)
+    if jaw == "ratio":
+        decode_kw["jaw_length"] = None
+    elif "jaw_length" not in decode_kw:
+        decode_kw["jaw_length"] = label_jaw_length(GraspDataset(reader, folds["train"], cfg, augment=False))
+    res = evaluate_net(det.net, ds, decode_kw, batch_size=batch_size)
+    res.decode = decode_kw
+    res.split, res.fold, res.model, res.dataset = sp["mode"], fold, ck.model.to_dict(), str(data)
+    return res
+
+
+def held_out_folds(data: str, checkpoint: str, ck, fold: str = "test", split: str | None = None):
+    """The reader of ``data`` and the folds of the checkpoint's training split, checked to be its own.
+
+    Recomputed from the seed, mode and fractions in the checkpoint; refused when
+    ``data`` is not the dataset it was trained on (the stored ids of the fold
+    differ) or when ``split`` asks for another split mode than training used.
+    """
+    from simgrasp.nets.train import dataset_split, open_dataset
+
     sp = ck.provenance.get("split")
     if not sp:
         raise SimgraspError(f"{checkpoint}: no split in its provenance; cannot tell which images training held out")
@@ -188,18 +212,7 @@ def evaluate_checkpoint(data: str, checkpoint: str, split: str | None = None, fo
             f"{data} is not the dataset {checkpoint} was trained on: its {fold} fold differs "
             f"({len(ids)} samples here, {len(stored)} at training time)"
         )
-    cfg = PreprocessConfig.from_dict(ck.preprocess)
-    ds = GraspDataset(reader, folds[fold], cfg, augment=False)
-    det = Detector.from_checkpoint(ck, channels_last=False)
-    decode_kw = dict(ck.decode)
-    if jaw == "ratio":
-        decode_kw["jaw_length"] = None
-    elif "jaw_length" not in decode_kw:
-        decode_kw["jaw_length"] = label_jaw_length(GraspDataset(reader, folds["train"], cfg, augment=False))
-    res = evaluate_net(det.net, ds, decode_kw, batch_size=batch_size)
-    res.decode = decode_kw
-    res.split, res.fold, res.model, res.dataset = sp["mode"], fold, ck.model.to_dict(), str(data)
-    return res
+    return reader, folds
 
 
 def model_label(model: dict) -> str:

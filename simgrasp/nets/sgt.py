@@ -117,18 +117,14 @@ def sgt_checkpoint(data: str, checkpoint: str, fold: str = "test", threads: int 
     from simgrasp.data.sample import read_depth_tiff
     from simgrasp.nets.checkpoint import load_checkpoint
     from simgrasp.nets.detector import Detector
-    from simgrasp.nets.train import dataset_split, open_dataset
+    from simgrasp.nets.evaluate import held_out_folds
 
     if threads:
         torch.set_num_threads(int(threads))
     root = Path(data)
     cfg = _generate_config(root)
     ck = load_checkpoint(checkpoint)
-    sp = ck.provenance.get("split")
-    if not sp:
-        raise SimgraspError(f"{checkpoint}: no split in its provenance; cannot tell which images training held out")
-    reader = open_dataset(data, sp.get("depth"), sp.get("object_map"))
-    folds = dataset_split(reader, sp["mode"], sp["fractions"], sp["seed"])
+    reader, folds = held_out_folds(data, checkpoint, ck, fold)
     det = Detector.from_checkpoint(ck, channels_last=False)
     statuses: dict[str, int] = {}
     per_scene = []
