@@ -226,8 +226,10 @@ def main(argv: list[str] | None = None) -> int:
         prov = ck.provenance
         iw = c.get("iw")
         mc += [
-            f"- dataset: `{prov.get('dataset')}`, {prov.get('n_samples')} images; made with "
-            f"`{dataset_command(prov.get('dataset_manifest'))}`",
+            f"- dataset: `{_rel(prov.get('dataset'))}`, {prov.get('n_samples')} images; made with "
+            f"`{dataset_command(prov.get('dataset_manifest'))}`; trained on its "
+            f"{prov['split'].get('depth') or 'perfect'} depth"
+            + (" (the noisy one, simgrasp's default for its own data)" if prov["split"].get("depth") == "stereo" else ""),
             f"- training: `{prov.get('command')}`" + (f" (resumed with `{prov['resumed_with'][-1]}`)"
                                                     if prov.get("resumed_with") else ""),
             f"- seed {prov.get('seed')}, split {prov['split']['mode']}-wise {prov['split']['fractions']}, "
@@ -252,6 +254,13 @@ def main(argv: list[str] | None = None) -> int:
     (ROOT / "models" / "README.md").write_text("\n".join(mc))
     print((ROOT / "experiments" / "rectangle_accuracy.md").read_text())
     return 0
+
+
+def _rel(path) -> str:
+    try:
+        return str(Path(path).resolve().relative_to(ROOT))
+    except (TypeError, ValueError):
+        return str(path)
 
 
 def _fails(sg) -> str:
