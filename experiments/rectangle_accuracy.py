@@ -127,6 +127,10 @@ def main(argv: list[str] | None = None) -> int:
     for label, c in cards.items():
         if c["ck"] is None:
             out.append(f"| {label} | - | - |" + " not trained yet |" + " |" * (len(THRESHOLDS) - 1))
+        elif "iw" not in c:
+            out.append(f"| {label} | IW | - | not trained (CPU time): `simgrasp train --data data/sim_v1 {c['flags']} "
+                       f"--split image --epochs {c['ck'].provenance['train_config']['epochs']} --seed 0 "
+                       f"--out runs/train/{c['path'].stem}_iw` |" + " |" * (len(THRESHOLDS) - 1))
     out += ["", "### The same, scored with jaw = width / 2 (the GG-CNN / GR-ConvNet convention)", "",
             "Twice as long as any of our labels, so even a perfect grasp has a Jaccard index of 0.5 and the "
             "higher thresholds fall off:", "", f"| model | split | test images |{th}", sep]
@@ -176,7 +180,18 @@ def main(argv: list[str] | None = None) -> int:
                 out.append(f"- against {base}: {b:.1f}%, EDINet-RGBD {'ahead' if d > 0 else 'behind'} by "
                            f"{abs(d):.1f} points ({'within' if abs(d) < band else 'beyond'} the +-{band:.1f} points "
                            "of binomial noise (95%) for two folds this size).")
-    out += ["", "## The paper's, on Cornell (tables 2 and 3)", "", f"| model | split | |{th}", sep]
+    out += ["", "What was tried to close the gap (each measured on this data; the closing notes of the issue give "
+            "the before/after figures):", "",
+            "- training on the noisy (stereo) depth instead of the perfect one: now the default, better on both "
+            "the rectangle metric and SGT;",
+            "- scoring with the labels' jaw size instead of width / 2 (both tables above);",
+            "- leaving images without labels out of the score (they can never match);",
+            "- ranking peaks by Q times the length of the (cos, sin) vector, to prefer spots whose labels agree on "
+            "an angle: worse on the validation fold, not adopted.",
+            "", "Not tried for want of CPU time: more scenes (the generator resumes: `--scenes 3000` extends the "
+            "set, but changes the object-wise split and needs retraining), denser yaw sampling per grasp point "
+            "(the 'wrong angle' misses), longer training (validation accuracy was still rising at epoch 12).",
+            "", "## The paper's, on Cornell (tables 2 and 3)", "", f"| model | split | |{th}", sep]
     for label, d in PAPER_CORNELL.items():
         for split, vals in d.items():
             out.append(f"| {label} (paper, Cornell) | {split} | |" + "".join(f" {_pct(v)} |" for v in vals))
