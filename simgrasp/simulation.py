@@ -32,6 +32,7 @@ closing (clutter: "whatever the gripper got").
 """
 from __future__ import annotations
 
+import copy
 import time
 from dataclasses import dataclass
 from typing import Mapping, Sequence
@@ -285,6 +286,14 @@ class Cell:
             return False
         p = self.data.xpos[self._body[i]]
         return self.workspace.contains(p[:2]) and p[2] > self.workspace.table_z - 0.02
+
+    def snapshot(self) -> mujoco.MjData:
+        """A copy of the whole physics state (for trying a grasp and coming back: :meth:`restore`)."""
+        return copy.copy(self.data)
+
+    def restore(self, snap: mujoco.MjData) -> None:
+        """Put the physics back exactly as it was at :meth:`snapshot` (``mj_copyData``: bit-identical)."""
+        mujoco.mj_copyData(self.data, self.model, snap)
 
     def gripper_width(self) -> float:
         return float(self.data.ten_length[self._tendon])

@@ -84,6 +84,8 @@ def run_trial(obj: ObjectSpec, seed: int, policy="oracle", mu: float = 0.4, cell
         out.extra.update(choice.to_record(), w_o_raw=grasp.proposed_width_open, n_candidates=len(grasps),
                          **object_facts(snap, name, grasp))
     settings = getattr(pol, "settings", None)
+    if getattr(pol, "plan_info", None) is not None:
+        out.extra["plan_info"] = pol.plan_info
     out.extra.update({"object": name, "seed": int(seed), "policy": getattr(pol, "name", str(policy)),
                       "policy_settings": settings,
                       "mu": float(getattr(pol, "mu", mu)), "settled": bool(settled),

@@ -186,6 +186,9 @@ def attempt(ctx: WorkerContext, cell: Any, target: str | None, seed: int, pic_id
         return policy_error(exc, target)
     plan_time = time.perf_counter() - t0
     rec: dict[str, Any] = {"plan_time": round(plan_time, 6)}
+    plan_info = getattr(ctx.policy, "plan_info", None)  # what a searching policy (the ceiling oracle) did
+    if plan_info is not None:
+        rec["plan_info"] = plan_info
     if not grasps:
         rec.update(success=False, no_grasp=True, status="no_grasp", target=target)
         return rec

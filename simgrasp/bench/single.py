@@ -1,6 +1,6 @@
 """Single-object protocol (paper 8.1): every object alone on the table at seeded poses.
 
-By default household50 x 10 poses = 500 trials, EDINet-RGBD, mu = 0.4.  Trial
+By default ycb50 x 10 poses = 500 trials, EDINet-RGBD, mu = 0.4.  Trial
 k of a run takes object ``k % n_objects`` at pose ``k // n_objects``, so a
 short run (``--trials 20``) covers different objects before repeating one.
 A pose's seed depends only on the run seed, the object and the pose number:

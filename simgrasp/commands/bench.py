@@ -12,7 +12,7 @@ from pathlib import Path
 
 from simgrasp.limits import DEFAULT_TRIAL_TIMEOUT_S
 
-DEFAULT_SET = "household50"
+DEFAULT_SET = "ycb50"  # real YCB scans; household50 stays available with --set household50
 
 
 def _common(p: argparse.ArgumentParser, trials_help: str | None) -> None:
@@ -27,7 +27,7 @@ def _common(p: argparse.ArgumentParser, trials_help: str | None) -> None:
                         "ggcnn.pt or grconvnet.pt)")
     g = p.add_mutually_exclusive_group()
     g.add_argument("--set", dest="object_set", default=None,
-                   help="named object set: household50 (default), primitives, procedural:SEED[:N]")
+                   help="named object set: ycb50 (default: 50 YCB scans), household50, primitives, procedural:SEED[:N]")
     g.add_argument("--objects", dest="objects_dir", default=None,
                    help="folder of imported objects (simgrasp objects import ... --out DIR)")
     p.add_argument("--width", default="adaptive", help="adaptive (default: w_o from the policy, w_c = mu * w_o) "
@@ -75,7 +75,7 @@ def register(subparsers) -> None:
                                   description=__doc__.splitlines()[0])
     sub = bench.add_subparsers(dest="protocol", metavar="PROTOCOL", required=True)
     p = sub.add_parser("single", help="single objects at seeded poses (paper 8.1, table 5)")
-    _common(p, "number of trials (default: 10 poses per object, 500 for household50)")
+    _common(p, "number of trials (default: 10 poses per object, 500 for ycb50 and household50)")
     p.add_argument("--mu", default="0.4", help="closing ratio w_c = mu * w_o, in (0, 1] (default 0.4)")
     p = sub.add_parser("clutter", help="clutter removal from dumped piles (paper 8.2, table 6)")
     _common(p, None)

@@ -17,14 +17,15 @@ def register(subparsers) -> None:
                               description=__doc__.splitlines()[0],
                               formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__.split("\n", 1)[1])
     p.add_argument("--policy", default="oracle",
-                   help="oracle (default: from the object's known pose and geometry), a network policy "
+                   help="oracle (default: the ceiling oracle, candidate grasps tried in the physics first), "
+                        "geometric (from the object's known pose and geometry alone), a network policy "
                         "(edinet, ggcnn, grconvnet ...; needs its checkpoint) or file.py:NAME / module:NAME, "
                         "a plug-in function or class (see examples/my_detector.py)")
     p.add_argument("--checkpoint", default=None, help="checkpoint for a network policy (default models/<policy>.pt)")
     from simgrasp.commands.bench import add_plugin_arguments
 
     add_plugin_arguments(p)
-    p.add_argument("--object", default="box", help="object name: box, cylinder, sphere or a household50 object")
+    p.add_argument("--object", default="box", help="object name: box, cylinder, sphere, a household50 or a ycb50 object")
     p.add_argument("--seed", type=int, default=0, help="seed of the object's pose (default 0)")
     p.add_argument("--mu", type=float, default=0.4, help="closing ratio w_c = mu * w_o, in (0, 1] (default 0.4)")
     p.add_argument("--grasp-force", type=float, default=None,

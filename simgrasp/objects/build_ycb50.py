@@ -9,22 +9,31 @@ cached, so a rerun is fast and an interrupted build resumes), find its stable
 resting poses, apply the inclusion rule, rotate it into its resting pose, and
 write it.  Prints every object it leaves out and why.
 
-Inclusion rule (fixed before the build; :func:`judge`):
+Inclusion rule (:func:`judge`; revised on 2026-12-16 before any benchmark run on the
+set, see the set's README):
 
-1. **fits the hand**: in at least one stable resting pose, the object's
-   narrowest horizontal width is <= :data:`MAX_WIDTH` (the Franka Hand's 80 mm
-   stroke less 5 mm of clearance per finger), so a top-down grasp can close
-   across it.  Resting poses are ``trimesh.poses.compute_stable_poses`` on the
-   collision hull and the centre of mass; a pose counts as stable when the
-   support must tilt by at least :data:`MIN_TIP_ANGLE` before the object tips
-   over (the centre of mass well inside the support polygon), which excludes
-   most facets of a scanned cylinder's side and keeps an upright bottle, and
-   when, dropped from 3 mm onto a plane in MuJoCo, it settles within
-   :data:`MAX_SETTLE_TILT` of that pose (:func:`settles`);
-2. **liftable**: ``m g <= 2 mu F / SAFETY`` with ``F`` = :data:`GRASP_FORCE`,
+1. **one body**: the object is one rigid or deformable body (an articulated chain
+   of links cannot be simulated as one; :data:`ARTICULATED`);
+2. **graspable top-down by the Franka Hand**: in at least one stable resting pose
+   the hand's geometry admits a top-down grasp: a jaw line where the material
+   between the fingers fits the 80 mm stroke with at least 2 mm clearance per
+   finger and both open fingers come down in free space
+   (:func:`simgrasp.policies.oracle.grasps_from_parts`, the geometric oracle's
+   hand test; so a mug's handle or wall, a bowl's rim or a hammer's handle
+   count, a 101 mm can does not).  Resting poses are
+   ``trimesh.poses.compute_stable_poses`` on the collision hull and the centre of
+   mass; a pose counts as stable when the support must tilt by at least
+   :data:`MIN_TIP_ANGLE` before the object tips over, and when, dropped from 3 mm
+   onto a plane in MuJoCo, it settles within :data:`MAX_SETTLE_TILT` of that
+   pose (:func:`settles`);
+3. **liftable**: ``m g <= 2 mu F / SAFETY`` with ``F`` = :data:`GRASP_FORCE`,
    the object's friction ``mu`` and a safety factor 2 (lift acceleration, torque
    about the jaw axis);
-3. **imports**: the scan imports within the importer's CPU budget.
+4. **imports**: the scan imports within the importer's CPU budget;
+5. **some grasp lifts it** (physics): the ceiling oracle
+   (``experiments/ycb50/screen.py``, written to ``experiments/ycb50/screen.json``)
+   finds at least one grasp that lifts it, at some mu of the sweep, in its resting
+   pose; an object it cannot lift leaves with the physics' reason.
 
 If more than 50 qualify, the surplus is taken out for category balance: one at
 a time, the last (highest YCB id) object of the currently largest category.
@@ -46,7 +55,10 @@ from simgrasp.objects.ycb50 import CATALOGUE, FRICTION, FRICTION_SOURCE, SET_NAM
 from simgrasp.objects.ycb_source import find_scans, read_masses
 
 N_OBJECTS = 50
-MAX_WIDTH = 0.070  # m: 80 mm stroke - 2 x 5 mm clearance
+#: Rule 5's physics screen (written by experiments/ycb50/screen.py).
+SCREEN_FILE = Path(__file__).resolve().parents[2] / "experiments" / "ycb50" / "screen.json"
+#: Objects the scans show as one mesh but that are articulated in reality.
+ARTICULATED = {"059_chain": "a steel chain of free links"}
 MIN_TIP_ANGLE = 10.0  # degrees
 MAX_SETTLE_TILT = 5.0  # degrees, after SETTLE_TIME s of simulation
 SETTLE_TIME = 1.0
@@ -89,6 +101,10 @@ def settles(obj) -> float:
 
     spec = mujoco.MjSpec()
     spec.option.timestep = 0.002
+    # the workcell's options (assets/workcell.xml): implicit flex elasticity, elliptic cones
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_DISCRETE
+    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    spec.option.impratio = 10
     floor = spec.worldbody.add_geom()
     floor.type = mujoco.mjtGeom.mjGEOM_PLANE
     floor.size = [1, 1, 0.1]
@@ -116,28 +132,67 @@ def resting_poses(obj):
     return sorted(out, key=lambda t: -t[0])
 
 
-def judge(obj) -> tuple[str | None, tuple | None]:
-    """(reason it is left out or None, the chosen pose): the most probable pose that fits the hand."""
+def hand_width(obj, R: np.ndarray) -> float | None:
+    """Smallest opening (m) of a top-down Franka Hand grasp of ``obj`` rotated by ``R`` onto a table, by the
+    geometric oracle's hand test (object width plus its clearance); None if the hand admits no grasp there."""
+    from simgrasp.objects.mjcf import part_vertices
+    from simgrasp.objects.placement import _centre_of_mass
+    from simgrasp.policies.oracle import grasps_from_parts
+
+    parts = [part_vertices(p) @ R.T for p in obj.parts]
+    z0 = min(float(v[:, 2].min()) for v in parts)
+    found = grasps_from_parts(parts, z0, R @ _centre_of_mass(obj))
+    if not found:
+        return None
+    return float(min(g.width_open for g in found))
+
+
+def judge(obj, ycb_id: str = "") -> tuple[str | None, tuple | None]:
+    """(reason it is left out or None, the chosen pose): the most probable stable pose the hand can grasp."""
     from simgrasp.objects.geometry import recentre, transform_object
 
+    if ycb_id in ARTICULATED:
+        return f"articulated ({ARTICULATED[ycb_id]}): not one rigid or deformable body", None
     poses = resting_poses(obj)
     stable = [p for p in poses if p[4] >= MIN_TIP_ANGLE]
-    fits = [p for p in stable if p[2] <= MAX_WIDTH]
     if not stable:
         return f"no resting pose stable to a {MIN_TIP_ANGLE:g} degree tilt", None
+    fits = []
+    for p in stable:
+        w = hand_width(obj, p[1])
+        if w is not None:
+            fits.append(p[:2] + (w,) + p[3:])
     if not fits:
         best = min(stable, key=lambda p: p[2])
-        return (f"too wide: narrowest width {best[2] * 1000:.0f} mm > {MAX_WIDTH * 1000:.0f} mm in every stable "
-                f"resting pose"), None
+        return (f"no top-down Franka Hand grasp in any stable resting pose (narrowest footprint "
+                f"{best[2] * 1000:.0f} mm, no part narrow enough with free space for the fingers)"), None
     settled = [p for p in fits if settles(recentre(transform_object(obj, p[1]))) <= MAX_SETTLE_TILT]
     if not settled:
         return (f"every resting pose narrow enough ({', '.join(f'{p[2] * 1000:.0f} mm' for p in fits)}) "
                 f"tips over when dropped in the physics"), None
     fits = settled
+    if obj.material.deformable:
+        # A deformable's flex model pins its base nodes to the body (simgrasp/objects/mjcf.py): it must
+        # rest on that base, upright in its own frame (a cup upside down on its rim is not that model).
+        upright = [p for p in fits if p[1][2, 2] > 0.99]
+        if not upright:
+            return "deformable, and no stable resting pose upright on the base its flex model pins", None
+        fits = upright
     limit = 2 * obj.friction * GRASP_FORCE / (SAFETY * G)
     if obj.mass > limit:
         return f"too heavy: {obj.mass:.3f} kg > {limit:.2f} kg liftable at mu {obj.friction}", None
     return None, fits[0]
+
+
+def read_screen(path: str | Path) -> dict[str, dict] | None:
+    """{ycb id: {"lifted": bool, "reason": str, ...}} from a screen file, or None if there is none."""
+    path = Path(path)
+    if not path.is_file():
+        return None
+    try:
+        return json.loads(path.read_text())["objects"]
+    except (ValueError, KeyError) as exc:
+        raise SimgraspError(f"broken physics screen {path}: {exc}") from None
 
 
 def _balance(chosen: dict[str, str]) -> list[str]:
@@ -164,7 +219,7 @@ def build_one(ycb_id: str, obj_path: Path, mass: float, staging: Path, progress=
                           "friction_source": FRICTION_SOURCE, "mass_source": "YCB object list (masses.tsv)",
                           "licence": "CC BY 4.0, YCB Object and Model Set (Calli et al. 2015)", "note": e.note})
     obj = r.spec
-    why, pose = judge(obj)
+    why, pose = judge(obj, ycb_id)
     if why is None:
         p, R, width, ext, tip = pose
         obj = recentre(transform_object(obj, R))
@@ -173,7 +228,8 @@ def build_one(ycb_id: str, obj_path: Path, mass: float, staging: Path, progress=
         obj = replace(obj, material=material_for(e, ext))
         obj.meta.update(rest_pose={"probability": round(p, 3), "tip_angle_deg": round(tip, 1),
                                    "rotation": np.round(R, 6).tolist(),
-                                   "min_width_m": round(width, 4), "source": "trimesh.poses.compute_stable_poses"})
+                                   "grasp_opening_m": round(width, 4),
+                                   "source": "trimesh.poses.compute_stable_poses"})
         obj.meta.pop("defaulted", None) if not obj.meta.get("defaulted") else None
     return obj, why, r.seconds
 
@@ -188,7 +244,7 @@ def write_readme(out: Path, objs, left_out: dict[str, str], src) -> None:
         m = o.material
         mat = "rigid" if not m.deformable else f"deformable: k {m.stiffness:.0f} N/m, yield strain {m.yield_strain:.2f}"
         size = " x ".join(f"{v * 100:.1f}" for v in b[1] - b[0])
-        rows.append(f"| {o.name} | {o.category} | {size} | {o.meta['rest_pose']['min_width_m'] * 1000:.0f} | "
+        rows.append(f"| {o.name} | {o.category} | {size} | {o.meta['rest_pose']['grasp_opening_m'] * 1000:.0f} | "
                     f"{o.mass * 1000:.1f} | {o.friction:.2f} ({o.meta['surface']}) | {mat} | {len(o.parts)} |")
     cats = {c: sum(o.category == c for o in objs) for c in sorted({o.category for o in objs})}
     import simgrasp
@@ -205,16 +261,29 @@ them: nothing here may be used for training.
 
 ![ycb50](sheet.png)
 
-## Inclusion rule (fixed before the build)
+## Inclusion rule
 
-1. Fits the Franka Hand: in at least one stable resting pose the narrowest horizontal
-   width is <= {MAX_WIDTH * 1000:.0f} mm (80 mm stroke less 5 mm clearance per finger).  Resting
-   poses: `trimesh.poses.compute_stable_poses` on the collision hull and centre of mass;
-   stable: the support must tilt >= {MIN_TIP_ANGLE:g} degrees before the object tips over.  The
-   object is stored in the most probable such pose (its z-up frame is that resting pose,
-   so `nominal` placement puts a box on a face, checked by a drop-and-settle test).
-2. Liftable: m g <= 2 mu F / {SAFETY:g} with F = {GRASP_FORCE:g} N and the object's friction mu.
-3. Imports within the importer's CPU budget.
+1. One body: articulated objects (the chain) cannot be simulated as one rigid or deformable body.
+2. Graspable top-down by the Franka Hand in at least one stable resting pose: the hand's
+   geometry admits a top-down grasp, i.e. a jaw line where the material between the fingers
+   fits the 80 mm stroke with at least 2 mm clearance per finger and both open fingers come
+   down in free space (the geometric oracle's hand test, `simgrasp.policies.oracle`; a handle,
+   a rim or a wall counts).  Resting poses: `trimesh.poses.compute_stable_poses` on the
+   collision hull and centre of mass; stable: the support must tilt >= {MIN_TIP_ANGLE:g} degrees
+   before the object tips over, and a 3 mm drop in MuJoCo settles within {MAX_SETTLE_TILT:g} degrees.
+   The object is stored in the most probable such pose (its z-up frame is that resting pose,
+   so `nominal` placement puts a box on a face); a deformable is stored upright, on the base
+   its flex model pins.
+3. Liftable: m g <= 2 mu F / {SAFETY:g} with F = {GRASP_FORCE:g} N and the object's friction mu.
+4. Imports within the importer's CPU budget.
+5. Some grasp lifts it: the ceiling oracle (`python experiments/ycb50/screen.py`, results in
+   `experiments/ycb50/screen.json`) finds a grasp that lifts it in its resting pose at one mu
+   of the sweep at least; an object it cannot lift leaves with the physics' reason.
+
+Rule history: the first build (2026-12-16, session 3) used "the narrowest horizontal width of the
+whole footprint is <= 70 mm" for rule 2.  That proxy left out every object whose graspable part is
+narrower than the whole (mug and pitcher handles, bowl and cup rims, tool handles) and gave 37
+objects; it was replaced by the hand test above before any benchmark ran on the set.
 
 If more than {N_OBJECTS} qualify, the surplus is removed for category balance: one at a
 time, the highest YCB id of the currently largest category.
@@ -223,7 +292,7 @@ Categories: {", ".join(f"{c} {n}" for c, n in cats.items())}.
 
 ## Objects
 
-| name | category | size (cm, x y z) | min width (mm) | mass (g) | friction | material | hulls |
+| name | category | size (cm, x y z) | smallest grasp opening (mm) | mass (g) | friction | material | hulls |
 |---|---|---|---|---|---|---|---|
 """ + "\n".join(rows) + f"""
 
@@ -272,6 +341,12 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--src", default=str(simgrasp.ROOT.parent / "shared" / "ycb"), help="folder of YCB scans")
     ap.add_argument("--out", default=str(asset_dir()), help="object-set folder to write")
+    ap.add_argument("--screen", default=str(SCREEN_FILE),
+                    help="physics screen of rule 5 (experiments/ycb50/screen.py); objects it could not lift "
+                         "leave the set (default %(default)s; a missing file skips rule 5, with a warning)")
+    ap.add_argument("--pool", action="store_true",
+                    help="write every object that passes rules 1-4 (no physics screen, no category balance): "
+                         "the pool experiments/ycb50/screen.py screens")
     args = ap.parse_args(argv)
     scans = find_scans(args.src)
     if not scans:
@@ -303,7 +378,17 @@ def main(argv: list[str] | None = None) -> int:
             objs[ycb_id] = obj
         else:
             left_out[ycb_id] = why
-    for ycb_id in _balance(chosen):
+    screen = None if args.pool else read_screen(args.screen)
+    if screen is None and not args.pool:
+        print(f"warning: no physics screen {args.screen}: rule 5 not applied", file=sys.stderr)
+    for ycb_id in list(chosen) if screen is not None else []:
+        entry = screen.get(ycb_id)
+        if entry is None:
+            print(f"warning: {ycb_id} is not in the physics screen {args.screen}: kept unscreened", file=sys.stderr)
+        elif not entry["lifted"]:
+            del chosen[ycb_id]
+            left_out[ycb_id] = f"no grasp lifts it (ceiling oracle screen, rule 5): {entry['reason']}"
+    for ycb_id in [] if args.pool else _balance(chosen):
         left_out[ycb_id] = f"category balance: surplus of {chosen.pop(ycb_id)} (set holds {N_OBJECTS})"
     out = Path(args.out)
     if out.exists():

@@ -64,7 +64,7 @@ def load_object_set(name_or_dir: str | Path) -> list[ObjectSpec]:
     raise SimgraspError(f"unknown object set {name!r}: use one of {', '.join(NAMED_SETS)} or an existing folder")
 
 
-def find_object(name: str, sets: Iterable[str] = ("primitives", "household50")) -> ObjectSpec:
+def find_object(name: str, sets: Iterable[str] = ("primitives", "household50", "ycb50")) -> ObjectSpec:
     """One object by name from the given sets (first match); SimgraspError if absent."""
     sets = list(sets)
     for s in sets:

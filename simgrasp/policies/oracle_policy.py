@@ -1,9 +1,11 @@
-"""The oracle as a :class:`Policy`: grasps from the objects' known poses and geometry.
+"""The geometric oracle (``--policy geometric``) as a :class:`Policy`: grasps from the objects' known poses and geometry.
 
 It ignores the camera and reads the ground truth from the cell
 (:func:`simgrasp.policies.oracle.oracle_grasps`): every graspable object in the
 workspace, top of the pile first.  An upper bound for the image policies,
-and the policy that validates the protocols before trained models exist.
+and the policy that validates the protocols before trained models exist.  It is not
+a ceiling: it never tries a grasp; the ceiling oracle (``--policy oracle``,
+:mod:`simgrasp.policies.ceiling`) verifies its grasps and more in the physics.
 """
 from __future__ import annotations
 
@@ -14,7 +16,7 @@ from simgrasp.policies.base import Policy
 
 
 class OraclePolicy(Policy):
-    name = "oracle"
+    name = "geometric"
     reads_ground_truth = True
 
     def propose(self, obs: Any, cell: Any) -> list[WorldGrasp]:

@@ -2,7 +2,10 @@
 
 * Network policies load a trained checkpoint (``--checkpoint`` overrides the
   default ``models/<file>`` below) through :class:`simgrasp.nets.detector.Detector`.
-* ``oracle`` plans from the objects' known poses and geometry (no camera).
+* ``oracle`` is the ceiling oracle (:mod:`simgrasp.policies.ceiling`): candidate grasps on the
+  true objects, each tried in a copy of the physics state, the best verified one executed;
+  ``--policy-arg budget=N`` (and the other :class:`CeilingConfig` fields) set its search.
+* ``geometric`` plans from the objects' known poses and geometry alone (no camera, no physics).
 * ``module:NAME`` or ``path/to/file.py:NAME`` is a user's detector (a plug-in,
   :mod:`simgrasp.plugin`): a function ``detect(rgb, depth, camera) -> list[Grasp]``
   (or the old ``detect(rgb, depth, K)``), or a class built once per worker as
@@ -55,12 +58,13 @@ ARCHITECTURE = {
     "ggcnn": ("ggcnn", None),
     "grconvnet": ("grconvnet", None),
 }
-BUILTIN = tuple(NETWORKS) + ("oracle",)
+BUILTIN = tuple(NETWORKS) + ("oracle", "geometric")
 
 
 @dataclass(frozen=True)
 class PolicySpec:
-    """A resolved ``--policy``: ``kind`` is network, oracle or user."""
+    """A resolved ``--policy``: ``kind`` is network, ceiling, geometric or user (``oracle`` in runs made
+    before the ceiling oracle existed: the geometric one)."""
 
     name: str
     kind: str
@@ -132,9 +136,9 @@ def resolve_policy(name: str, checkpoint: str | os.PathLike | None = None,
     """Check ``--policy`` / ``--checkpoint`` / ``--policy-arg`` and return the spec workers build from."""
     import simgrasp
 
-    if settings and ":" not in name:
-        raise SimgraspError(f"--policy-arg applies only to plug-in classes (file.py:Class or module:Class), "
-                            f"not {name!r}")
+    if settings and ":" not in name and name != "oracle":
+        raise SimgraspError(f"--policy-arg applies only to plug-in classes (file.py:Class or module:Class) "
+                            f"and the oracle, not {name!r}")
     if name in NETWORKS:
         path = Path(checkpoint) if checkpoint else simgrasp.MODELS / NETWORKS[name]
         if not path.is_file():
@@ -156,7 +160,9 @@ def resolve_policy(name: str, checkpoint: str | os.PathLike | None = None,
     if checkpoint is not None:
         raise SimgraspError(f"--checkpoint applies only to network policies ({', '.join(NETWORKS)}), not {name!r}")
     if name == "oracle":
-        return PolicySpec("oracle", "oracle")
+        return PolicySpec("oracle", "ceiling", settings=ceiling_settings(settings))
+    if name == "geometric":
+        return PolicySpec("geometric", "geometric")
     if ":" in name:
         mod, fn = name.rsplit(":", 1)
         if mod.endswith(".py") or os.sep in mod or "/" in mod:
@@ -166,6 +172,23 @@ def resolve_policy(name: str, checkpoint: str | os.PathLike | None = None,
         check_settings(obj, spec)
         return spec
     raise SimgraspError(f"unknown policy {name!r}: choose one of {', '.join(BUILTIN)} or module:NAME")
+
+
+def ceiling_settings(settings: dict | None) -> dict | None:
+    """The oracle's ``--policy-arg`` settings, checked against :class:`CeilingConfig` (None if none)."""
+    if not settings:
+        return None
+    from dataclasses import fields
+
+    from simgrasp.policies.ceiling import CeilingConfig
+
+    known = {f.name: f.type for f in fields(CeilingConfig)}
+    for k, v in settings.items():
+        if k not in known:
+            raise SimgraspError(f"--policy-arg: the oracle has no setting {k!r} (it has {', '.join(known)})")
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or v < 0 or (known[k] == "int" and v != int(v)):
+            raise SimgraspError(f"--policy-arg {k} must be a non-negative {known[k]}, got {v!r}")
+    return {k: (int(v) if known[k] == "int" else float(v)) for k, v in settings.items()}
 
 
 def check_settings(obj: Callable, spec: PolicySpec) -> None:
@@ -282,7 +305,13 @@ def build_policy(spec: PolicySpec, mu: float = 0.4, width: str = "adaptive") -> 
         pol = DetectorPolicy(obj, spec.slug, mu=mu, width=width)
         pol.settings = spec.settings
         return pol
-    if spec.kind == "oracle":
+    if spec.kind == "ceiling":
+        from simgrasp.policies.ceiling import CeilingConfig, CeilingPolicy
+
+        pol = CeilingPolicy(mu=mu, width=width, config=CeilingConfig(**(spec.settings or {})))
+        pol.settings = spec.settings
+        return pol
+    if spec.kind in ("geometric", "oracle"):  # "oracle": a run recorded before the ceiling oracle
         from simgrasp.policies.oracle_policy import OraclePolicy
 
         return OraclePolicy(mu=mu, width=width)

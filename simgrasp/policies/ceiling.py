@@ -1,0 +1,183 @@
+"""The ceiling oracle (``--policy oracle``): grasps verified in the physics before one is executed.
+
+It has privileged access to the simulator.  For the objects on the table it
+proposes candidate top-down grasps from their true geometry -- the geometric
+oracle's grasps (:mod:`simgrasp.policies.oracle`) and antipodal samples of the
+dataset generator's sampler (:func:`simgrasp.datagen.candidates.sample_candidates`)
+-- and tries them, one at a time, in the trial's own cell: the physics state
+is saved (``mj_copyData``), the candidate runs with the same hand, grasp force,
+motion and outcome rule as the trial (:meth:`simgrasp.simulation.Cell.execute`),
+and the state is restored, so the real attempt starts from the untouched state.
+MuJoCo is deterministic, so a verified grasp succeeds again when the protocol
+executes it; what the oracle cannot find in its budget is what the cell does
+not allow (or the sampler misses), which makes it the benchmark's measured
+upper bound.
+
+* Single object: the first verified success in the proposal order is executed
+  (geometric grasps first, then samples nearest the centre of mass).
+* Clutter: candidates on every object in the workspace, top of the pile first;
+  of the first :attr:`CeilingConfig.clutter_successes` verified successes the
+  one that moves the other objects least (summed displacement) is executed.
+* No success within ``budget`` simulated candidates: the candidate that lifted
+  its object highest goes first (it fails, honestly recorded).
+
+What it did is in :attr:`CeilingPolicy.plan_info` (candidates proposed and
+simulated, the chosen one's disturbance), which the protocol records.
+The widths follow the protocol's rule (:func:`simgrasp.policies.base.apply_width`):
+a candidate is verified with exactly the widths the protocol will execute.
+"""
+from __future__ import annotations
+
+import hashlib
+from itertools import zip_longest
+from dataclasses import asdict, dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from simgrasp.grasp.grasp import WorldGrasp
+from simgrasp.gripper import MAX_WIDTH
+from simgrasp.policies.base import Policy, apply_width
+from simgrasp.policies.oracle import OracleConfig, grasps_from_parts
+
+#: Simulated candidates per attempt unless ``--policy-arg budget=N`` says otherwise.
+DEFAULT_BUDGET = 12
+
+
+@dataclass(frozen=True)
+class CeilingConfig:
+    """Search settings (recorded with each run through the policy's settings)."""
+
+    budget: int = DEFAULT_BUDGET  # candidates simulated per attempt, at most
+    samples_per_object: int = 16  # antipodal samples proposed per object
+    clutter_successes: int = 3  # verified successes compared for disturbance in clutter
+    # The TCP goes no deeper than this below the object's top: the Franka finger is
+    # 54 mm long from the hand's palm (assets/panda/hand_body.xml) and the palm must clear the top.
+    max_depth_below_top: float = 0.04
+    min_depth_below_top: float = 0.005
+
+
+def _state_seed(cell: Any, names: list[str]) -> int:
+    """A seed from the objects' poses: the same state gives the same samples on any worker."""
+    h = hashlib.sha256()
+    for n in names:
+        pos, quat = cell.object_pose(n)
+        h.update(np.round(np.concatenate([pos, quat]), 6).tobytes())
+    return int.from_bytes(h.digest()[:8], "little")
+
+
+def opening_for(width: float, cfg: OracleConfig = OracleConfig()) -> float | None:
+    """The oracle's opening rule for an object ``width`` m across the jaws: W + 2 min(10 mm, 0.25 W),
+    at least 2 mm clearance per side, capped by the hand (None if it does not fit)."""
+    room = max(cfg.min_clearance, min(cfg.clearance, cfg.clearance_ratio * width))
+    room = min(room, 0.5 * (MAX_WIDTH - width))
+    if room < cfg.min_clearance:
+        return None
+    return float(width + 2.0 * room)
+
+
+def outcome_kind(out: Any) -> str:
+    """One word for a verification's outcome (the first that applies): success, sim_error, damage,
+    collision, drop (slipped out during the lift), not_held (never lifted), ik_failure."""
+    for kind in ("success", "sim_error", "ik_failure", "damage", "collision", "drop"):
+        if getattr(out, kind, False):
+            return kind
+    return "not_held"
+
+
+class CeilingPolicy(Policy):
+    """See the module docstring."""
+
+    name = "oracle"
+    reads_ground_truth = True
+
+    def __init__(self, mu: float = 0.4, width: str = "adaptive", config: CeilingConfig | None = None) -> None:
+        super().__init__(mu=mu, width=width)
+        self.config = config or CeilingConfig()
+        self.geometry = OracleConfig(mu=mu)
+        self.plan_info: dict | None = None
+
+    # ------------------------------------------------------------ proposals
+    def _proposals(self, cell: Any, name: str, others: list[str], rng: np.random.Generator) -> list[WorldGrasp]:
+        """Candidates on one object, most promising first: geometric ones, then samples by distance to the COM."""
+        from simgrasp.datagen.candidates import CandidateConfig, contacts_at, object_hulls, sample_candidates
+
+        table_z = cell.workspace.table_z
+        parts = cell.object_parts_world(name)
+        com = cell.object_com(name)
+        out = list(grasps_from_parts(parts, table_z, com, self.geometry))
+        hulls = object_hulls(cell.spec(name), *cell.object_pose(name))
+        obstacles = [h for o in others for h in object_hulls(cell.spec(o), *cell.object_pose(o))]
+        ccfg = CandidateConfig(per_object=self.config.samples_per_object)
+        top = max(float(h.points[:, 2].max()) for h in hulls)
+        sampled = []
+        for c in sample_candidates(name, hulls, obstacles, table_z, rng, ccfg):
+            z = float(np.clip(c.position[2], max(table_z + self.geometry.min_tcp_height,
+                                                  top - self.config.max_depth_below_top),
+                              top - self.config.min_depth_below_top))
+            pos = np.array([c.position[0], c.position[1], z])
+            need = contacts_at(hulls, pos, c.yaw, ccfg, table_z=table_z)
+            w_o = None if need is None else opening_for(need, self.geometry)
+            if w_o is None:
+                continue
+            d = float(np.linalg.norm(pos[:2] - com[:2])) + 0.1 * need
+            sampled.append((d, WorldGrasp(pos, float(c.yaw), w_o, self.mu * w_o, quality=0.5 / (1.0 + 10.0 * d))))
+        sampled.sort(key=lambda t: t[0])
+        return out + [g for _, g in sampled]
+
+    # ---------------------------------------------------------- verification
+    def propose(self, obs: Any, cell: Any) -> list[WorldGrasp]:
+        names = [n for n in cell.active_objects() if cell.in_workspace(n)]
+        self.plan_info = info = {"proposed": 0, "simulated": 0, "verified_success": 0, "disturbance": None,
+                                 "outcomes": {}, "settings": asdict(self.config)}
+        if not names:
+            return []
+        clutter = len(cell.active_objects()) > 1
+        target = None if clutter else names[0]
+        rng = np.random.default_rng(_state_seed(cell, names))
+        order = sorted(names, key=lambda n: -max(float(v[:, 2].max()) for v in cell.object_parts_world(n)))
+        per_object = [self._proposals(cell, n, [o for o in cell.active_objects() if o != n], rng) for n in order]
+        # In clutter the budget is shared round robin (top of the pile first), so every object's
+        # best candidates are tried before any object's tenth.
+        proposals = [g for rank in zip_longest(*per_object) for g in rank if g is not None]
+        info["proposed"] = len(proposals)
+
+        snap = cell.snapshot()
+        start = {n: np.array(cell.object_pose(n)[0]) for n in cell.active_objects()}
+        callback, cell.step_callback = cell.step_callback, None  # a viewer or video must not see the search
+        tried: list[tuple[WorldGrasp, Any, float]] = []
+        try:
+            for g in proposals:
+                if info["simulated"] >= self.config.budget:
+                    break
+                executed = apply_width(g, self.width, self.mu)
+                if cell.check_grasp(executed) is not None:  # IK / workspace: refused without simulating
+                    continue
+                out = cell.execute(executed, target)
+                info["simulated"] += 1
+                moved = 0.0
+                if clutter:
+                    lifted = out.target
+                    moved = float(sum(np.linalg.norm(np.array(cell.object_pose(n)[0]) - p)
+                                      for n, p in start.items() if n != lifted))
+                cell.restore(snap)
+                tried.append((g, out, moved))
+                kind = outcome_kind(out)
+                info["outcomes"][kind] = info["outcomes"].get(kind, 0) + 1
+                if out.success:
+                    info["verified_success"] += 1
+                    if not clutter or info["verified_success"] >= self.config.clutter_successes:
+                        break
+        finally:
+            cell.restore(snap)
+            cell.step_callback = callback
+        wins = [t for t in tried if t[1].success]
+        if wins:
+            best = min(wins, key=lambda t: t[2]) if clutter else wins[0]
+            info["disturbance"] = round(best[2], 6) if clutter else None
+        elif tried:
+            best = max(tried, key=lambda t: float(t[1].extra.get("max_rise", 0.0)))
+        else:
+            return proposals  # nothing reachable was found: the protocol records why
+        rest = [g for g in proposals if g is not best[0]]
+        return [replace(best[0], quality=1.0)] + [replace(g, quality=min(float(g.quality), 0.99)) for g in rest]

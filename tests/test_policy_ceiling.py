@@ -1,0 +1,140 @@
+"""The ceiling oracle: candidates verified in a copy of the physics state, the real trial untouched."""
+import numpy as np
+import pytest
+
+import simgrasp  # noqa: F401
+from simgrasp.errors import SimgraspError
+from simgrasp.objects.primitives import box, cylinder
+from simgrasp.policies.ceiling import CeilingConfig, CeilingPolicy, opening_for, outcome_kind
+from simgrasp.policies.oracle import grasps_from_parts, oracle_grasps
+from simgrasp.policies.oracle_policy import OraclePolicy
+from simgrasp.policies.registry import build_policy, resolve_policy
+from simgrasp.simulation import Cell
+
+
+def _fields(o):
+    d = o.to_dict()
+    d.pop("wall_time")
+    return d
+
+
+@pytest.fixture(scope="module")
+def cell():
+    c = Cell([box(), cylinder()])
+    yield c
+    c.close()
+
+
+def _place(cell, name, x, y, yaw=0.3):
+    q = (np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2))
+    cell.set_object_pose(name, (x, y, cell.resting_height(name, q)), q)
+
+
+def _single(cell):
+    cell.reset()
+    _place(cell, "box", 0.5, 0.05)
+    assert cell.settle(1.0)
+
+
+def test_snapshot_restore_replays_a_grasp_bit_for_bit(cell):
+    _single(cell)
+    [(_, g)] = oracle_grasps(cell, "box")
+    snap = cell.snapshot()
+    qpos0 = cell.data.qpos.copy()
+    a = cell.execute(g, "box")
+    after_a = cell.data.qpos.copy()
+    assert not np.array_equal(after_a, qpos0)  # the grasp moved things
+    cell.restore(snap)
+    assert np.array_equal(cell.data.qpos, qpos0) and cell.data.time == snap.time
+    b = cell.execute(g, "box")
+    assert _fields(a) == _fields(b)
+    assert np.array_equal(cell.data.qpos, after_a)
+
+
+def test_the_search_leaves_the_state_untouched_and_its_choice_succeeds(cell):
+    _single(cell)
+    qpos0, t0 = cell.data.qpos.copy(), cell.data.time
+    pol = CeilingPolicy(mu=0.4)
+    grasps = pol.plan(None, cell)
+    assert np.array_equal(cell.data.qpos, qpos0) and cell.data.time == t0
+    info = pol.plan_info
+    assert info["simulated"] >= 1 and info["verified_success"] == 1
+    assert info["outcomes"] == {"success": 1}  # the first candidate (the geometric one) already lifts the box
+    out = cell.execute(grasps[0], "box")
+    assert out.success  # deterministic physics: the verified grasp succeeds again
+    assert grasps[0].width_close == pytest.approx(0.4 * grasps[0].width_open)  # the protocol's width rule
+
+
+def test_a_failing_first_candidate_is_skipped_for_a_verified_one(cell):
+    """With the geometric grasps taken away, the antipodal samples alone still find a grasp that lifts the box."""
+    _single(cell)
+
+    class SamplesOnly(CeilingPolicy):
+        def _proposals(self, cell, name, others, rng):
+            gs = super()._proposals(cell, name, others, rng)
+            n_geo = len(grasps_from_parts(cell.object_parts_world(name), cell.workspace.table_z,
+                                          cell.object_com(name), self.geometry))
+            assert 0 < n_geo < len(gs)
+            return gs[n_geo:]
+
+    pol = SamplesOnly(mu=0.4)
+    grasps = pol.plan(None, cell)
+    assert pol.plan_info["verified_success"] == 1
+    assert cell.execute(grasps[0], "box").success
+
+
+def test_budget_zero_simulates_nothing(cell):
+    _single(cell)
+    pol = CeilingPolicy(mu=0.4, config=CeilingConfig(budget=0))
+    grasps = pol.plan(None, cell)
+    assert pol.plan_info["simulated"] == 0 and grasps
+
+
+def test_clutter_picks_a_verified_grasp_and_records_the_disturbance(cell):
+    cell.reset()
+    _place(cell, "box", 0.5, 0.05)
+    _place(cell, "cylinder", 0.5, -0.08)
+    assert cell.settle(1.0)
+    pol = CeilingPolicy(mu=0.4, config=CeilingConfig(clutter_successes=2))
+    grasps = pol.plan(None, cell)
+    info = pol.plan_info
+    assert info["verified_success"] == 2 and info["disturbance"] is not None and info["disturbance"] >= 0
+    out = cell.execute(grasps[0], None)
+    assert out.success and out.target in ("box", "cylinder")
+
+
+def test_opening_rule():
+    assert opening_for(0.04) == pytest.approx(0.06)  # W + 2 x 10 mm
+    assert opening_for(0.02) == pytest.approx(0.03)  # W + 2 x 0.25 W
+    assert opening_for(0.004) == pytest.approx(0.008)  # at least 2 mm per side
+    assert opening_for(0.079) is None  # 0.5 mm per side left: does not fit
+    assert opening_for(0.074) == pytest.approx(0.08)  # capped by the hand
+
+
+def test_outcome_kind():
+    class O:
+        success = collision = drop = damage = sim_error = ik_failure = False
+
+    o = O()
+    assert outcome_kind(o) == "not_held"
+    o.damage = True
+    assert outcome_kind(o) == "damage"
+
+
+def test_registry_names():
+    spec = resolve_policy("oracle")
+    assert spec.kind == "ceiling" and isinstance(build_policy(spec), CeilingPolicy)
+    spec = resolve_policy("oracle", settings={"budget": 3})
+    assert build_policy(spec).config.budget == 3
+    assert resolve_policy("geometric").kind == "geometric"
+    assert isinstance(build_policy(resolve_policy("geometric")), OraclePolicy)
+    from simgrasp.policies.registry import PolicySpec
+
+    assert isinstance(build_policy(PolicySpec("oracle", "oracle")), OraclePolicy)  # runs recorded before issue 12
+    with pytest.raises(SimgraspError, match="no setting 'budgt'"):
+        resolve_policy("oracle", settings={"budgt": 3})
+    with pytest.raises(SimgraspError, match="non-negative int"):
+        resolve_policy("oracle", settings={"budget": 2.5})
+    with pytest.raises(SimgraspError, match="applies only"):
+        resolve_policy("geometric", settings={"budget": 3})
+
