@@ -21,18 +21,25 @@ START, END = "<!-- results:start -->", "<!-- results:end -->"
 QS_START, QS_END = "<!-- quickstart:start -->", "<!-- quickstart:end -->"
 RESULTS = ROOT / "experiments" / "results"
 
-#: (row label, run name) of the benchmark table, in the order of the paper's sections.
-SINGLE = [("EDINet-RGBD", "single-edinet"), ("EDINet-RGBD, perfect depth", "single-edinet-perfect"),
+#: (row label, run name) of the benchmark table, in the order of the paper's sections.  The ceiling
+#: oracle is the benchmark's measured upper bound: every table prints it beside the policies.
+SINGLE = [("ceiling oracle (physics-verified)", "single-oracle"), ("geometric oracle", "single-geometric"),
+          ("EDINet-RGBD", "single-edinet"), ("EDINet-RGBD, perfect depth", "single-edinet-perfect"),
           ("EDINet-RGBD, fixed width", "single-edinet-fixed"),
           ("GG-CNN-D", "single-ggcnn"), ("GR-ConvNet-RGBD", "single-grconvnet"),
-          ("oracle (known geometry)", "single-oracle"), ("oracle, fixed width", "single-oracle-fixed"),
+          ("ceiling oracle (physics-verified)", "single-oracle-household50"),
+          ("geometric oracle", "single-geometric-household50"),
+          ("geometric oracle, fixed width", "single-geometric-fixed-household50"),
           ("example depth heuristic (`examples/my_policy.py`)", "single-depth-blob")]
-CLUTTER = [("EDINet-RGBD", "clutter-edinet"), ("EDINet-RGBD, fixed width", "clutter-edinet-fixed"),
+CLUTTER = [("ceiling oracle (physics-verified)", "clutter-oracle"), ("geometric oracle", "clutter-geometric"),
+           ("EDINet-RGBD", "clutter-edinet"), ("EDINet-RGBD, fixed width", "clutter-edinet-fixed"),
            ("GG-CNN-D", "clutter-ggcnn"), ("GR-ConvNet-RGBD", "clutter-grconvnet"),
-           ("oracle (known geometry)", "clutter-oracle"), ("oracle, fixed width", "clutter-oracle-fixed"),
+           ("geometric oracle", "clutter-geometric-household50"),
+           ("geometric oracle, fixed width", "clutter-geometric-fixed-household50"),
            ("example depth heuristic", "clutter-depth-blob")]
-MU = [("EDINet-RGBD", "mu-sweep-edinet"), ("GG-CNN-D", "mu-sweep-ggcnn"), ("GR-ConvNet-RGBD", "mu-sweep-grconvnet"),
-      ("oracle", "mu-sweep-oracle")]
+MU = [("ceiling oracle", "mu-sweep-oracle"), ("geometric oracle", "mu-sweep-geometric"),
+      ("EDINet-RGBD", "mu-sweep-edinet"), ("GG-CNN-D", "mu-sweep-ggcnn"), ("GR-ConvNet-RGBD", "mu-sweep-grconvnet"),
+      ("geometric oracle", "mu-sweep-geometric-household50")]
 
 
 def _load(name: str):
@@ -57,6 +64,10 @@ def _depth(cfg: dict) -> str:
     return "perfect" if not sensor or sensor["depth_noise"] == "none" else sensor["depth_noise"]
 
 
+def _set(cfg: dict) -> str:
+    return str(cfg["run"].get("objects", "?"))
+
+
 def _physics(cfg: dict) -> str:
     """Which grasp physics a run was made with: run configs before issue 11 have no grasp force."""
     force = cfg["run"].get("grasp_force")
@@ -69,10 +80,10 @@ def _rows(runs: list[tuple[str, str]], cells, depth: bool = False) -> list[str]:
     for label, name in runs:
         s, c = _load(name)
         if s is None:
-            out.append(f"| {label} | not run yet | | | | | |{' |' if depth else ''} {_cmd(name)} |")
+            out.append(f"| {label} | not run yet | | | | | | |{' |' if depth else ''} {_cmd(name)} |")
         else:
             d = f"{_depth(c)} | " if depth else ""
-            out.append(f"| {label} | {_physics(c)} | {d}{cells(s['total'])} | {_date(c)} | {_cmd(name)} |")
+            out.append(f"| {label} | {_set(c)} | {_physics(c)} | {d}{cells(s['total'])} | {_date(c)} | {_cmd(name)} |")
     return out
 
 
@@ -114,16 +125,18 @@ def block() -> str:
                 out.append(f"| {r['model']} | {r['split']} | {r['images']} | {100 * r['accuracy']['0.25']:.1f} | "
                            f"{100 * r['sgt_success_rate']:.1f} |")
         out += [""]
-    out += ["**Single objects** (household50 x 10 seeded poses = 500 trials, mu 0.4; paper table 5: EDINet 97.2 % "
-            "on a real robot; *depth*: the sensor model the policy saw, `stereo` = the training data's noise):", "",
-            "| policy | physics | depth | success | damage | drop | IK failure | date (UTC) | command |",
-            "|---|---|---|---|---|---|---|---|---|"]
+    out += ["**Single objects** (50 objects x 10 seeded poses = 500 trials, mu 0.4; paper table 5: EDINet 97.2 % "
+            "on a real robot; *set*: ycb50 (the default, real YCB scans) or household50; the networks are "
+            "re-run on ycb50 when retrained (issue 14); *depth*: the sensor model the policy saw, `stereo` = the "
+            "training data's noise; per-object ceiling: `experiments/ycb50/ceiling.md`):", "",
+            "| policy | set | physics | depth | success | damage | drop | IK failure | date (UTC) | command |",
+            "|---|---|---|---|---|---|---|---|---|---|"]
     out += _rows(SINGLE, lambda t: f"{t['success']}/{t['trials']} ({100 * t['success_rate']:.1f} %) | "
                                    f"{t['damage']} | {t['drop']} | {t['ik_failure']}", depth=True)
     out += ["", "**Clutter clearing** (20 episodes x 15 objects dumped from a box; paper table 6: EDINet 93.7 % "
             "grasp success with adaptive width, 88 % with fixed width, real robot):", "",
-            "| policy | physics | grasp success | declutter rate | damage | collisions | date (UTC) | command |",
-            "|---|---|---|---|---|---|---|---|"]
+            "| policy | set | physics | grasp success | declutter rate | damage | collisions | date (UTC) | command |",
+            "|---|---|---|---|---|---|---|---|---|"]
     out += _rows(CLUTTER, lambda t: f"{t['successes']}/{t['attempts']} ({100 * t['grasp_success_rate']:.1f} %) | "
                                     f"{t['removed']}/{t['n_objects']} ({100 * t['declutter_rate']:.1f} %) | "
                                     f"{t['damage']} | {t['collisions']}")
@@ -139,11 +152,11 @@ def block() -> str:
         mus = s["mus"]
         cells = " | ".join(f"{100 * s['per_mu'][str(m)]['success_rate']:.0f} / "
                            f"{100 * s['per_mu'][str(m)]['damage'] / s['per_mu'][str(m)]['trials']:.0f}" for m in mus)
-        rows.append(f"| {label} | {_physics(c)} | {cells} | {_date(c)} | {_cmd(name)} |")
+        rows.append(f"| {label} | {_set(c)} | {_physics(c)} | {cells} | {_date(c)} | {_cmd(name)} |")
     if mus:
-        out += ["| policy | physics | " + " | ".join(f"mu {m}" for m in mus) + " | date (UTC) | command |",
-                "|---|---|" + "---|" * (len(mus) + 2)]
-        out += [r if "not run yet" not in r else r.replace(" | not run yet |", " | not run yet" + " |" * (len(mus) + 2))
+        out += ["| policy | set | physics | " + " | ".join(f"mu {m}" for m in mus) + " | date (UTC) | command |",
+                "|---|---|---|" + "---|" * (len(mus) + 2)]
+        out += [r if "not run yet" not in r else r.replace(" | not run yet |", " | not run yet" + " |" * (len(mus) + 3))
                 for r in rows]
     else:
         out += rows

@@ -31,19 +31,21 @@ sys.path.insert(0, str(ROOT / "experiments"))
 
 #: (mm, deg) levels of the robustness table: the issue's 0 / 2 / 5 / 10 mm with 0 / 0.5 / 1 / 2 deg.
 LEVELS = [(0, 0), (2, 0.5), (5, 1), (10, 2)]
-POLICIES = [("EDINet-RGBD", "edinet"), ("oracle (known geometry)", "oracle")]
+#: (label, policy, run-name suffix): both on household50, the set these runs were made on.
+POLICIES = [("EDINet-RGBD", "edinet", ""), ("geometric oracle (known geometry)", "geometric", "-household50")]
 #: (label, experiment) of the depth comparison.
 DEPTH = [("EDINet-RGBD, training sensor (`--depth-noise stereo`, default)", "single-edinet"),
          ("EDINet-RGBD, perfect depth (`--depth-noise none`)", "single-edinet-perfect")]
 
 
-def experiment(policy: str, mm: float, deg: float) -> str:
-    return f"single-{policy}" if (mm, deg) == (0, 0) else f"single-{policy}-calib{mm:g}mm{deg:g}deg"
+def experiment(policy: str, mm: float, deg: float, suffix: str = "") -> str:
+    base = f"single-{policy}" if (mm, deg) == (0, 0) else f"single-{policy}-calib{mm:g}mm{deg:g}deg"
+    return base + suffix
 
 
 def names() -> list[str]:
     out = [n for _, n in DEPTH]
-    out += [experiment(p, mm, deg) for _, p in POLICIES for mm, deg in LEVELS]
+    out += [experiment(p, mm, deg, x) for _, p, x in POLICIES for mm, deg in LEVELS]
     return list(dict.fromkeys(out))
 
 
@@ -60,11 +62,12 @@ def table(folder_of) -> dict:
     for label, name in DEPTH:
         s, c = _load(folder_of(name))
         doc["depth"].append({"label": label, "experiment": name, **_cell(s, c)})
-    for label, pol in POLICIES:
+    for label, pol, suffix in POLICIES:
         row = {"label": label, "policy": pol, "cells": []}
         for mm, deg in LEVELS:
-            s, c = _load(folder_of(experiment(pol, mm, deg)))
-            row["cells"].append({"mm": mm, "deg": deg, "experiment": experiment(pol, mm, deg), **_cell(s, c)})
+            name = experiment(pol, mm, deg, suffix)
+            s, c = _load(folder_of(name))
+            row["cells"].append({"mm": mm, "deg": deg, "experiment": name, **_cell(s, c)})
         doc["calibration"].append(row)
     return doc
 

@@ -49,7 +49,7 @@ def test_single_oracle_writes_the_run_folder(full_run):
               "plots/per_object_success.png", "videos/index.json"):
         assert (run / f).is_file(), f
     cfg = json.loads((run / "config.json").read_text())
-    assert cfg["run"]["trials"] == 4 and cfg["run"]["policy"]["kind"] == "oracle"
+    assert cfg["run"]["trials"] == 4 and cfg["run"]["policy"]["kind"] == "ceiling"
     assert cfg["provenance"]["command"].startswith("simgrasp bench single --policy oracle")
     recs = _records(run)
     assert [r["object"] for r in recs] == ["box", "cylinder", "sphere", "box"]
