@@ -452,13 +452,18 @@ class Cell:
                                                cfg.lift_height))
         return self._plan_memo[1]
 
-    def execute(self, grasp: WorldGrasp, target: str | None = None) -> Outcome:
-        """Run one grasp in the physics and return its outcome (never raises for a bad grasp)."""
+    def execute(self, grasp: WorldGrasp, target: str | None = None, stop_when_damaged: bool = False) -> Outcome:
+        """Run one grasp in the physics and return its outcome (never raises for a bad grasp).
+
+        ``stop_when_damaged``: end the grasp as soon as closing has damaged an object (the
+        outcome is then a failure whatever follows: strain and force peaks only grow), for a
+        search that needs only to know whether a grasp succeeds; the outcome says ``stopped``.
+        """
         t0 = time.perf_counter()
         sim0 = self.data.time
         out = Outcome(target=target)
         try:
-            self._execute(grasp, target, out)
+            self._execute(grasp, target, out, stop_when_damaged)
         except (SimulationError, mujoco.FatalError) as exc:
             out.sim_error, out.success, out.error = True, False, str(exc)
         except (KeyError, ValueError) as exc:
@@ -468,7 +473,11 @@ class Cell:
         out.wall_time = time.perf_counter() - t0
         return out
 
-    def _execute(self, grasp: WorldGrasp, target: str | None, out: Outcome) -> None:
+    def _damaged(self, mon: ContactMonitor) -> np.ndarray:
+        return np.array([rules.is_damaged(mat, self.strains.max_strain[k], mon.peak_force[k])
+                         for k, mat in enumerate(self._materials)])
+
+    def _execute(self, grasp: WorldGrasp, target: str | None, out: Outcome, stop_when_damaged: bool = False) -> None:
         cfg, dt = self.config, self.dt
         if target is not None:
             self._idx(target)
@@ -503,6 +512,10 @@ class Cell:
         self._run(len(g_close) + int(round(cfg.squeeze_time / dt)), None, g_close, mon, collide=True, watch=True,
                   strain=True)
         self._check_state()
+        if stop_when_damaged and self._damaged(mon).any():
+            out.damage, out.success = True, False
+            out.extra["stopped"] = "damaged while closing"
+            return
         squeeze_at_close = mon.squeeze.copy()
         if target is None:
             target = self._names[int(np.argmax(squeeze_at_close))] if squeeze_at_close.max() > 0 else None
@@ -528,8 +541,7 @@ class Cell:
             others[ti] = False
         out.collision = bool((mon.robot_touch & others).any())
         out.table_contact = mon.table_touch
-        damaged = np.array([rules.is_damaged(mat, self.strains.max_strain[k], mon.peak_force[k])
-                            for k, mat in enumerate(self._materials)])
+        damaged = self._damaged(mon)
         out.damage = bool(damaged.any())
         out.extra["damaged"] = [self._names[i] for i in np.flatnonzero(damaged)]
         out.extra["touched"] = [self._names[i] for i in np.flatnonzero(mon.robot_touch)]

@@ -24,9 +24,9 @@ def objs():
 
 
 def test_set_cards(objs):
-    # The rule leaves fewer than 50 (README: every object left out, with the reason).
+    # 50 objects (README: every object left out, with the reason).
     left_out = json.loads((ycb50.asset_dir() / "left_out.json").read_text())
-    assert len(objs) <= 50 and len({o.name for o in objs}) == len(objs)
+    assert len(objs) == 50 and len({o.name for o in objs}) == len(objs)
     assert set(left_out) | {o.name for o in objs} == set(ycb50.CATALOGUE) and all(left_out.values())
     cats = {o.category for o in objs}
     assert cats <= set(ycb50.CATEGORIES) and len(cats) >= 6
@@ -61,12 +61,27 @@ def test_assets_small_and_attributed():
 
 
 def test_inclusion_rule_holds_in_the_stored_pose(objs):
-    from simgrasp.objects.build_ycb50 import MAX_WIDTH
-    from simgrasp.objects.geometry import min_width_xy
-    from simgrasp.objects.mjcf import object_vertices
+    """Rule 2 in the stored pose: the Franka Hand admits a top-down grasp (deformables stand upright)."""
+    from simgrasp.objects.build_ycb50 import hand_width
 
     for o in objs:
-        assert min_width_xy(object_vertices(o)) <= MAX_WIDTH + 1e-4, o.name
+        w = hand_width(o, np.eye(3))
+        assert w is not None and w <= 0.08 + 1e-9, o.name
+        assert w == pytest.approx(o.meta["rest_pose"]["grasp_opening_m"], abs=1e-3), o.name
+
+
+def test_physics_screen_failures_left_the_set(objs):
+    """Rule 5: an object the ceiling oracle's screen could not lift is out, with the physics' reason."""
+    from simgrasp.objects.build_ycb50 import SCREEN_FILE, read_screen
+
+    screen = read_screen(SCREEN_FILE)
+    assert screen is not None
+    left_out = json.loads((ycb50.asset_dir() / "left_out.json").read_text())
+    names = {o.name for o in objs}
+    assert names <= set(screen)  # every member was screened
+    for k, v in screen.items():
+        if not v["lifted"]:
+            assert k not in names and "no grasp lifts it" in left_out[k] and v["reason"] in left_out[k]
 
 
 def test_objects_rest_in_their_stored_pose(objs):
@@ -78,6 +93,9 @@ def test_objects_rest_in_their_stored_pose(objs):
 
     spec = mujoco.MjSpec()
     spec.option.timestep = 0.002
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_DISCRETE  # the workcell's options (flex)
+    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    spec.option.impratio = 10
     floor = spec.worldbody.add_geom()
     floor.type = mujoco.mjtGeom.mjGEOM_PLANE
     floor.size = [20, 20, 0.1]

@@ -138,3 +138,28 @@ def test_registry_names():
     with pytest.raises(SimgraspError, match="applies only"):
         resolve_policy("geometric", settings={"budget": 3})
 
+
+
+def test_a_search_stops_a_grasp_that_damages_its_object():
+    """stop_when_damaged ends the grasp after closing on a crushed object (failure either way), and the
+    full grasp from the same state is damaged too."""
+    from dataclasses import replace
+
+    from simgrasp.objects.material import Material
+    from simgrasp.simulation import CellConfig
+
+    shell = replace(box(), name="shell", material=Material(name="shell", crack_force=35.0, source="test"))
+    c = Cell([shell], CellConfig(grasp_force=40.0))
+    try:
+        _place(c, "shell", 0.5, 0.05)
+        assert c.settle(1.0)
+        [(_, g)] = oracle_grasps(c, "shell")
+        snap = c.snapshot()
+        short = c.execute(g, "shell", stop_when_damaged=True)
+        c.restore(snap)
+        full = c.execute(g, "shell")
+        assert short.damage and not short.success and short.extra["stopped"]
+        assert full.damage and not full.success and "stopped" not in full.extra
+        assert short.sim_time < full.sim_time - 1.0  # the lift and hold were not simulated
+    finally:
+        c.close()

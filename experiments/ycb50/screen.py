@@ -73,12 +73,21 @@ def screen_object(job: tuple[str, str, int, int]) -> tuple[str, dict]:
                                   "reason": None, "seconds": round(time.perf_counter() - t0, 1)}
     finally:
         cell.close()
-    n = sum(tally.values())
-    reason = (", ".join(f"{k} {v}" for k, v in sorted(tally.items(), key=lambda kv: -kv[1]))
-              + f" of {n} simulated candidates over {poses} poses x mu {min(SCREEN_MUS)}-{max(SCREEN_MUS)}"
-              if n else f"no reachable candidate in {poses} poses")
-    return name, {"lifted": False, "tries": tries, "tally": tally, "reason": reason,
+    return name, {"lifted": False, "tries": tries, "tally": tally, "reason": reason_of(tally, poses),
                   "seconds": round(time.perf_counter() - t0, 1)}
+
+
+def reason_of(tally: dict[str, int], poses: int) -> str:
+    """Why nothing lifted the object, from the physics' tally of what its candidates did."""
+    placed = tally.get("placement_sim_error", 0)
+    if placed >= poses:
+        return (f"the simulation went unstable (NaN) while the object settled on the table in all {poses} poses: "
+                f"a limit of its lumped flex model in MuJoCo, not a physical verdict")
+    n = sum(v for k, v in tally.items() if k != "placement_sim_error")
+    if not n:
+        return f"no reachable candidate in {poses} poses"
+    parts = ", ".join(f"{k} {v}" for k, v in sorted(tally.items(), key=lambda kv: -kv[1]) if k != "placement_sim_error")
+    return f"{parts} of {n} simulated candidates over {poses} poses x mu {min(SCREEN_MUS)}-{max(SCREEN_MUS)}"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -106,6 +115,9 @@ def main(argv: list[str] | None = None) -> int:
 
     def save() -> None:
         doc["objects"] = dict(sorted(doc["objects"].items()))
+        for v in doc["objects"].values():
+            if not v["lifted"]:
+                v["reason"] = reason_of(v["tally"], args.poses)
         out.parent.mkdir(parents=True, exist_ok=True)
         tmp = out.with_suffix(".tmp")
         tmp.write_text(json.dumps(doc, indent=1) + "\n")

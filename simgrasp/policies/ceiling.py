@@ -153,7 +153,8 @@ class CeilingPolicy(Policy):
                 executed = apply_width(g, self.width, self.mu)
                 if cell.check_grasp(executed) is not None:  # IK / workspace: refused without simulating
                     continue
-                out = cell.execute(executed, target)
+                # a grasp that damages the object while closing has failed: no need to simulate its lift
+                out = cell.execute(executed, target, stop_when_damaged=True)
                 info["simulated"] += 1
                 moved = 0.0
                 if clutter:
