@@ -9,6 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from simgrasp.bench import paper, plots, runfolder
+from simgrasp.bench.ceiling_ref import ceiling_lines
 from simgrasp.bench.pictures import render_picture
 from simgrasp.bench.runner import read_results
 from simgrasp.bench.summary import kind
@@ -139,6 +140,7 @@ def _single(run_dir: Path, cfg: dict, s: dict, records: list[dict]) -> list[str]
     lines += [f"| {a} | {v:g} | real robot (paper, table 5) |" for a, v in paper.TABLE5]
     lines += [f"| **simgrasp: {_setting(run)}** | **{_pct(tot['success'], tot['trials'])}** "
               f"({tot['success']}/{tot['trials']}) | simulation (this run) |", ""]
+    lines += ceiling_lines(run, f"{tot['success']}/{tot['trials']} ({_pct(tot['success'], tot['trials'])} %)")
     lines += ["## Outcomes", ""] + _counts_table([("all", tot)], "") + [""]
     lines += ["Flags are not exclusive (a grasp can collide and still succeed); *slip*: both jaws held the object at "
               "the end of closing, yet it was not lifted; `status` counts each trial once: "
@@ -168,6 +170,8 @@ def _mu_sweep(run_dir: Path, cfg: dict, s: dict, records: list[dict]) -> list[st
         lines.append(f"| {mu} | {c['trials']} | {_pct(c['success'], c['trials'])} | {_pct(c['damage'], c['trials'])} | "
                      f"{_pct(c['drop'], c['trials'])} | {_pct(c.get('slip', 0), c['trials'])} | {c['collision']} | "
                      f"{c['ik_failure']} | {c['sim_error']} |")
+    lines += [""] + ceiling_lines(run, ", ".join(f"mu {m}: {_pct(s['per_mu'][m]['success'], s['per_mu'][m]['trials'])} %"
+                                               for m in sorted(s["per_mu"], key=float)))[:-1]
     plots.mu_curves(s, run_dir / "plots" / "mu_sweep.png", f"mu sweep: {_policy_name(run)}")
     lines += ["", "![mu sweep](plots/mu_sweep.png)", "",
               "*Drop*: the object rose at least 5 cm with the gripper, then fell; *slip*: both jaws held it at the end "
@@ -197,6 +201,8 @@ def _clutter(run_dir: Path, cfg: dict, s: dict, records: list[dict]) -> list[str
     lines += [f"| **simgrasp: {_setting(run)}** | **{_pct(t['successes'], t['attempts'])}** "
               f"({t['successes']}/{t['attempts']}) | {'YES' if adaptive else 'NO'} | simulation (this run) |", ""]
     lines += ["Accuracy is the grasp success rate, successes / attempts, as in the paper (281/300).", ""]
+    lines += ceiling_lines(run, f"grasp success {t['successes']}/{t['attempts']} "
+                                f"({_pct(t['successes'], t['attempts'])} %), declutter {_pct(t['removed'], t['n_objects'])} %")
     lines += ["## Overall", "",
               "| episodes | objects | attempts | successes | grasp success (%) | removed | declutter (%) | "
               "collisions | drops | damage (any / touched) | IK failures | sim errors | left workspace |",
