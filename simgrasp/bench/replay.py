@@ -32,7 +32,7 @@ from simgrasp.grasp.grasp import WorldGrasp
 NOT_OUTCOME = frozenset({"wall_time", "execute_time", "plan_time", "n_candidates", "picture", "dump_wall_time",
                          "grasp_exact", "id", "seed", "traceback",
                          # the policy's side of an attempt: a replay executes the chosen grasp only
-                         "rank", "skipped", "reachable", "w_o_raw", "w_o_clip", "policy_settings"})
+                         "rank", "skipped", "reachable", "w_o_raw", "w_o_clip", "policy_settings", "plan_info"})
 
 #: ``on_plan(attempt_index, observation, cell, grasp or None, recorded attempt record)``
 PlanHook = Callable[[int, Any, Any, "WorldGrasp | None", dict], None]
