@@ -69,6 +69,8 @@ def test_settings_are_checked_against_the_constructor(tmp_path):
     with pytest.raises(SimgraspError, match="is a function"):
         resolve_policy(f"{EXAMPLES / 'my_policy.py'}:detect", settings={"a": 1})
     with pytest.raises(SimgraspError, match="only to plug-in classes"):
+        resolve_policy("geometric", settings={"a": 1})
+    with pytest.raises(SimgraspError, match="the oracle has no setting 'a'"):
         resolve_policy("oracle", settings={"a": 1})
     spec = resolve_policy(HB, settings={"min_area": 50})
     assert spec.settings == {"min_area": 50} and spec.slug.startswith("my_detector.HeightBlobs-")
