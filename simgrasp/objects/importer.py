@@ -635,6 +635,11 @@ def import_mesh(
             "scale": float(scale), "coacd_threshold": float(threshold), "max_hulls": int(max_hulls),
             "volume_m3": g["volume"], "faces_in": g["n_in"], "repair": g["repair"],
             "textured": g["texture"] is not None, "defaulted": defaulted}
+    from simgrasp.objects.ycb_source import scan_id_of
+
+    ycb = scan_id_of(path)
+    if ycb is not None:  # a YCB scan: its objects are test-only (library.require_trainable refuses it)
+        card.update(derived_from=f"ycb:{ycb}", source_folder=ycb)
     card.update(meta or {})
     spec = ObjectSpec(
         name=name, parts=parts, mass=float(mass), friction=float(friction),

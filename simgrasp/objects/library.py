@@ -5,11 +5,14 @@ Named sets:
 * ``household50``          the 50 benchmark objects (TEST ONLY, see :mod:`.household`);
 * ``ycb50``                50 scanned YCB objects (TEST ONLY, see :mod:`.ycb50`);
 * ``primitives``           the cell's box / cylinder / sphere;
-* ``procedural:SEED[:N]``  N (default 50) procedural training shapes of stream SEED.
+* ``procedural:SEED[:N]``  N (default 50) procedural training shapes of stream SEED;
+* ``random_urdfs:SEED[:N]`` N (default 50) rescaled pybullet random_urdfs meshes (:mod:`.random_urdfs`).
 
 Anything else is taken as a folder in the :mod:`.store` format (e.g. written by
 ``simgrasp objects import``).  Training-data tooling must pass its objects
-through :func:`require_trainable`, which refuses household50 and ycb50.
+through :func:`require_trainable`, which refuses household50, ycb50 and any
+object derived from a YCB scan (a ``ycb_id``, a YCB id as its name, or a mesh
+imported from a YCB scan folder: :func:`is_ycb_derived`).
 """
 from __future__ import annotations
 
@@ -19,14 +22,14 @@ from typing import Iterable
 from simgrasp.errors import SimgraspError
 from simgrasp.objects.spec import ObjectSpec
 
-NAMED_SETS = ("household50", "ycb50", "primitives", "procedural:SEED[:N]")
+NAMED_SETS = ("household50", "ycb50", "primitives", "procedural:SEED[:N]", "random_urdfs:SEED[:N]")
 #: Sets that must never generate training data.
 TEST_ONLY_SETS = frozenset({"household50", "ycb50"})
 DEFAULT_PROCEDURAL_N = 50
 
 
 def _procedural(name: str) -> list[ObjectSpec]:
-    from simgrasp.objects import procedural
+    from simgrasp.objects import procedural, random_urdfs
 
     fields = name.split(":")
     try:
@@ -35,8 +38,8 @@ def _procedural(name: str) -> list[ObjectSpec]:
         if len(fields) > 3 or n < 1:
             raise ValueError
     except (ValueError, IndexError):
-        raise SimgraspError(f"bad procedural set {name!r}: use procedural:SEED or procedural:SEED:N (N >= 1)") from None
-    return procedural.sample(seed, n)
+        raise SimgraspError(f"bad {fields[0]} set {name!r}: use {fields[0]}:SEED or {fields[0]}:SEED:N (N >= 1)") from None
+    return (procedural if fields[0] == "procedural" else random_urdfs).sample(seed, n)
 
 
 def load_object_set(name_or_dir: str | Path) -> list[ObjectSpec]:
@@ -54,7 +57,7 @@ def load_object_set(name_or_dir: str | Path) -> list[ObjectSpec]:
         from simgrasp.objects.primitives import PRIMITIVES
 
         return [factory() for factory in PRIMITIVES.values()]
-    if name.startswith("procedural:"):
+    if name.startswith(("procedural:", "random_urdfs:")):
         return _procedural(name)
     path = Path(name).expanduser()
     if path.is_dir():
@@ -74,11 +77,21 @@ def find_object(name: str, sets: Iterable[str] = ("primitives", "household50", "
     raise SimgraspError(f"no object named {name!r} in {', '.join(sets)}")
 
 
+def is_ycb_derived(obj: ObjectSpec) -> bool:
+    """True for an object made from a YCB scan: ycb50's, or one imported from a YCB scan folder or named like one."""
+    from simgrasp.objects.ycb_source import is_ycb_id
+
+    meta = obj.meta or {}
+    return ("ycb_id" in meta or str(meta.get("derived_from", "")).startswith("ycb:")
+            or is_ycb_id(obj.name) or is_ycb_id(str(meta.get("source_folder", ""))))
+
+
 def is_test_only(obj: ObjectSpec) -> bool:
     """True for an object that must never be used to make training data."""
     from simgrasp.objects.household import NAMES
 
-    return bool(obj.meta.get("test_only")) or obj.meta.get("set") in TEST_ONLY_SETS or obj.name in NAMES
+    return (bool(obj.meta.get("test_only")) or obj.meta.get("set") in TEST_ONLY_SETS or obj.name in NAMES
+            or is_ycb_derived(obj))
 
 
 def require_trainable(objects: Iterable[ObjectSpec], what: str = "training data") -> list[ObjectSpec]:
@@ -87,7 +100,7 @@ def require_trainable(objects: Iterable[ObjectSpec], what: str = "training data"
     bad = [o.name for o in objects if is_test_only(o)]
     if bad:
         raise SimgraspError(
-            f"{len(bad)} test-only (household50 / ycb50) object(s) ({', '.join(bad[:5])}{'...' if len(bad) > 5 else ''}) "
+            f"{len(bad)} test-only (household50 / ycb50 / YCB-derived) object(s) ({', '.join(bad[:5])}{'...' if len(bad) > 5 else ''}) "
             f"cannot be used for {what}: use procedural:SEED or your own objects"
         )
     return objects

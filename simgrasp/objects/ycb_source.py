@@ -8,6 +8,20 @@ from pathlib import Path
 _ID = re.compile(r"^\d{3}(-[a-z])?_[a-z0-9_]+$")
 
 
+def is_ycb_id(name: str) -> bool:
+    """True for a YCB object id (``025_mug``, ``065-a_cups``): the folder name of a scan."""
+    return bool(_ID.match(str(name)))
+
+
+def scan_id_of(path: str | Path) -> str | None:
+    """The YCB id of a scan file's folder (``NNN_name/textured.obj`` or ``NNN_name/google_16k/...``), else None."""
+    p = Path(path).expanduser().resolve()
+    for d in (p.parent, p.parent.parent):
+        if is_ycb_id(d.name):
+            return d.name
+    return None
+
+
 def find_scans(root: str | Path) -> dict[str, Path]:
     """YCB id (folder name, e.g. ``025_mug``) -> its textured.obj, for every scan under ``root``."""
     root = Path(root).expanduser()
