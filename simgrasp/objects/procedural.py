@@ -259,7 +259,7 @@ def make(seed: int, index: int) -> ObjectSpec:
     target = float(rng.uniform(*WIDTH_RANGE[family]))
     parts = _BUILDERS[family](rng, target) if family in _SIZED else _BUILDERS[family](rng)
     colour = _colour(rng)
-    if rng.uniform() < 0.3:  # multi-coloured: RGB then carries part structure
+    if rng.uniform() < 0.3 and len(parts) <= 6:  # multi-coloured: RGB then carries part structure (not 32 wall sectors)
         parts = [Part(p.kind, p.size, p.pos, p.quat, p.vertices, _colour(rng)) for p in parts]
     obj = ObjectSpec(name=f"{PREFIX}{seed}_{index:05d}", parts=parts, mass=1.0, rgba=colour,
                      category=f"procedural:{family}")
