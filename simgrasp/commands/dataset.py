@@ -3,9 +3,11 @@
     simgrasp dataset generate --out data/sim_v1 --scenes 3000 --seed 0 --workers 2
     simgrasp dataset generate --out data/tiny --scenes 3 --no-noise     # quick look
 
-Scenes of procedural training objects (never household50) alone or in small
-piles, rendered by the benchmark camera; candidate grasps from the geometry,
-each verified in the physics; the successful ones written as rectangles.
+Scenes of training objects (procedural and/or pybullet's random_urdfs; never
+household50, ycb50 or YCB-derived objects) alone or in small piles, rendered
+by the benchmark camera; antipodal and random candidate grasps, each tried in
+the physics; the successful ones written as rectangles (with the object's
+width at the contact), the failed ones beside them.
 Resumable: run the same command again after an interruption.  The same seed
 gives the same dataset whatever the number of workers.
 """
@@ -37,7 +39,9 @@ def register(subparsers) -> None:
     g.add_argument("--candidates", type=int, default=None, help="candidate grasps per scene (default: GenerateConfig.candidates_per_scene, "
                         "recorded in manifest.json)")
     g.add_argument("--objects", default="procedural",
-                   help="object source: 'procedural' (the seed's stream, default) or a trainable set / folder")
+                   help="object source: 'procedural' (the seed's stream, default), 'random_urdfs' (pybullet's "
+                        "meshes, rescaled; needs simgrasp[train-objects]), 'both' (alternating object groups) "
+                        "or a trainable set / folder (never household50, ycb50 or YCB-derived objects)")
     g.add_argument("--sleep", dest="sleep", action="store_true", default=True,
                    help="let resting objects sleep in the verification rig (default): 2-2.5x faster in piles, "
                         "outcomes checked to agree with every object simulated")
@@ -87,7 +91,8 @@ def run(args: argparse.Namespace) -> int:
     if cfg.objects != "procedural":
         from simgrasp.datagen.generate import group_objects
 
-        group_objects(cfg, 0)  # refuse household50 / a bad set before any work
+        for group in (0, 1) if cfg.objects == "both" else (0,):
+            group_objects(cfg, group)  # refuse household50 / a bad set / a missing pybullet before any work
     man = generate(args.out, args.scenes, cfg, workers=args.workers, progress=not args.no_progress,
                    backend=backend, ray_address=address)
     t = man["totals"]

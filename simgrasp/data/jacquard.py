@@ -12,6 +12,14 @@ pixels and degrees.  Jacquard's theta is measured from image +x towards image
 +y (clockwise on screen, the image-axes convention), simgrasp's angle phi the
 other way, so phi = -radians(theta) (the GG-CNN reading of the set).  Depth
 TIFFs are float32 metres.
+
+simgrasp's own datasets (generator version 2 on) add, beside each
+``_grasps.txt``: ``<ID>_widths.txt`` (one ``W_px;W_m`` line per grasp line, in
+the same order: the object's width at the contact in pixels at the grasp
+depth and in metres), ``<ID>_failures.txt`` (the grasps the physics rejected,
+in the grasp-line format, at their tested openings) and
+``<ID>_failure_widths.txt``.  Readers that do not know them ignore them; a
+sample without them reads them as None.
 """
 from __future__ import annotations
 
@@ -29,6 +37,9 @@ GRASPS_SUFFIX = "_grasps.txt"
 RGB_SUFFIX = "_RGB.png"
 DEPTH_SUFFIX = {"perfect": "_perfect_depth.tiff", "stereo": "_stereo_depth.tiff"}
 CAMERA_SUFFIX = "_camera.json"
+WIDTHS_SUFFIX = "_widths.txt"
+FAILURES_SUFFIX = "_failures.txt"
+FAILURE_WIDTHS_SUFFIX = "_failure_widths.txt"
 
 
 def parse_grasps(path: Path) -> np.ndarray:
@@ -60,6 +71,28 @@ def parse_grasps(path: Path) -> np.ndarray:
     return params_to_rects(a[:, 0], a[:, 1], -np.deg2rad(a[:, 2]), a[:, 3], a[:, 4])
 
 
+def parse_widths(path: Path, n: int) -> np.ndarray:
+    """(n, 2) object widths (pixels, metres) from a ``_widths.txt`` that must hold ``n`` lines."""
+    rows = []
+    try:
+        text = path.read_text()
+    except (OSError, UnicodeDecodeError) as e:
+        raise SimgraspError(f"cannot read width file {path}: {e}") from None
+    for k, line in enumerate(text.splitlines(), 1):
+        if not line.strip():
+            continue
+        try:
+            vals = [float(v) for v in line.split(";")]
+        except ValueError:
+            vals = []
+        if len(vals) != 2:
+            raise SimgraspError(f"{path}:{k}: expected 'width_px;width_m', got {line[:60]!r}")
+        rows.append(vals)
+    if len(rows) != n:
+        raise SimgraspError(f"{path} has {len(rows)} widths for {n} grasps")
+    return np.array(rows, float).reshape(-1, 2)
+
+
 class JacquardReader(GraspReader):
     """Samples of a Jacquard-format folder tree, sorted by path (deterministic order)."""
 
@@ -84,6 +117,19 @@ class JacquardReader(GraspReader):
     def load_rects(self, i: int) -> np.ndarray:
         return parse_grasps(self._file(i, GRASPS_SUFFIX))
 
+    def load_widths(self, i: int) -> np.ndarray | None:
+        """(N, 2) object widths at the contacts (pixels, metres) of sample i's grasps, None if not stored."""
+        p = self._file(i, WIDTHS_SUFFIX)
+        return parse_widths(p, len(self.load_rects(i))) if p.is_file() else None
+
+    def load_failures(self, i: int) -> tuple[np.ndarray, np.ndarray] | None:
+        """The rejected grasps of sample i (rects (M, 4, 2), widths (M, 2)), None if not stored."""
+        p = self._file(i, FAILURES_SUFFIX)
+        if not p.is_file():
+            return None
+        rects = parse_grasps(p)
+        return rects, parse_widths(self._file(i, FAILURE_WIDTHS_SUFFIX), len(rects))
+
     def image_size(self, i: int) -> tuple[int, int]:
         return png_size(self._file(i, RGB_SUFFIX))
 
@@ -100,5 +146,8 @@ class JacquardReader(GraspReader):
                 cam = CameraModel.from_dict(json.loads(cpath.read_text()))
             except (ValueError, KeyError, TypeError) as e:
                 raise SimgraspError(f"cannot read camera file {cpath}: {e}") from None
+        failed = self.load_failures(i)
         return Sample(rgb=rgb, depth=depth, rects=self.load_rects(i), object_id=self.object_ids[i],
-                      sample_id=self.sample_ids[i], camera=cam)
+                      sample_id=self.sample_ids[i], camera=cam, widths=self.load_widths(i),
+                      failures=None if failed is None else failed[0],
+                      failure_widths=None if failed is None else failed[1])

@@ -5,7 +5,11 @@ order, ``depth`` float32 (H, W) metres along the optical axis (invalid pixels
 kept as read: NaN or 0), ``rects`` float (N, 4, 2) positive grasp rectangles
 in source pixels (first edge = opening, see :mod:`simgrasp.grasp.rect`),
 ``object_id`` (for object-wise splits), ``sample_id`` (unique in its dataset),
-and optionally the ``camera`` that took it.
+and optionally the ``camera`` that took it.  Datasets simgrasp generates also
+carry, per rectangle, the object's width at the contact W (``widths`` (N, 2):
+pixels at the grasp depth, metres) and the grasps the physics rejected
+(``failures`` (M, 4, 2), ``failure_widths`` (M, 2)); None where a dataset has
+none (Cornell, Jacquard, simgrasp datasets before generator version 2).
 """
 from __future__ import annotations
 
@@ -29,6 +33,9 @@ class Sample:
     object_id: str
     sample_id: str
     camera: CameraModel | None = None
+    widths: np.ndarray | None = None
+    failures: np.ndarray | None = None
+    failure_widths: np.ndarray | None = None
 
 
 class GraspReader(ABC):

@@ -3,7 +3,8 @@
 ``root/<object_id>/<sample_id>_RGB.png``, ``_perfect_depth.tiff`` (float32
 metres, NaN kept, lossless Deflate compression: :func:`write_depth_tiff`), ``_grasps.txt`` (``x;y;theta;opening;jaw_size``, theta in
 degrees in Jacquard's sign: theta = -degrees(phi)), optional ``_mask.png``
-and ``_camera.json``.  The dataset generator and the tests use it.
+and ``_camera.json``; ``_widths.txt``, ``_failures.txt`` and ``_failure_widths.txt``
+when the sample carries them (see :mod:`simgrasp.data.jacquard`).  The dataset generator and the tests use it.
 """
 from __future__ import annotations
 
@@ -15,7 +16,8 @@ import numpy as np
 
 from simgrasp.errors import SimgraspError
 from simgrasp.grasp.rect import as_rects, rects_to_params
-from simgrasp.data.jacquard import CAMERA_SUFFIX, DEPTH_SUFFIX, GRASPS_SUFFIX, RGB_SUFFIX
+from simgrasp.data.jacquard import (CAMERA_SUFFIX, DEPTH_SUFFIX, FAILURE_WIDTHS_SUFFIX, FAILURES_SUFFIX,
+                                    GRASPS_SUFFIX, RGB_SUFFIX, WIDTHS_SUFFIX)
 from simgrasp.data.sample import Sample
 
 
@@ -35,6 +37,17 @@ def format_grasps(rects) -> str:
     x, y, a, w, l = rects_to_params(as_rects(rects))
     theta = -np.rad2deg(a)
     return "".join(f"{x[i]:.4f};{y[i]:.4f};{theta[i]:.4f};{w[i]:.4f};{l[i]:.4f}\n" for i in range(len(x)))
+
+
+def format_widths(widths) -> str:
+    """``W_px;W_m`` lines for (N, 2) object widths."""
+    w = np.asarray(widths, float).reshape(-1, 2)
+    return "".join(f"{a:.4f};{b:.6f}\n" for a, b in w)
+
+
+def _check_widths(widths, n: int, what: str) -> None:
+    if np.asarray(widths).reshape(-1, 2).shape[0] != n:
+        raise SimgraspError(f"{len(np.asarray(widths))} {what} widths for {n} {what}")
 
 
 def write_sample(root: str | Path, sample: Sample, mask: np.ndarray | None = None) -> Path:
@@ -63,6 +76,15 @@ def write_sample(root: str | Path, sample: Sample, mask: np.ndarray | None = Non
     # write the labels last: the reader keys samples on the grasp file, so a crash never leaves half a sample
     if sample.camera is not None:
         path(CAMERA_SUFFIX).write_text(json.dumps(sample.camera.to_dict()))
+    if sample.failures is not None:
+        fails = as_rects(sample.failures) if len(sample.failures) else np.zeros((0, 4, 2))
+        fw = sample.failure_widths if sample.failure_widths is not None else np.full((len(fails), 2), np.nan)
+        _check_widths(fw, len(fails), "failure")
+        path(FAILURE_WIDTHS_SUFFIX).write_text(format_widths(fw))
+        path(FAILURES_SUFFIX).write_text(format_grasps(fails))
+    if sample.widths is not None:
+        _check_widths(sample.widths, len(as_rects(sample.rects)) if len(sample.rects) else 0, "grasp")
+        path(WIDTHS_SUFFIX).write_text(format_widths(sample.widths))
     tmp = path(GRASPS_SUFFIX + ".tmp")
     tmp.write_text(format_grasps(sample.rects))
     tmp.replace(path(GRASPS_SUFFIX))

@@ -27,6 +27,11 @@ at the body's world pose):
 5. From the survivors, ``per_object`` candidates are chosen by greedy
    farthest-point selection in (centre, yaw), so they cover the object.
 
+:func:`random_candidates` adds grasps that are *not* chosen to succeed: a
+random point of the object's surface as the centre, a uniformly random yaw,
+no antipodal or reachability test.  The physics labels them (most fail), so
+a dataset also holds the failures a network must learn to avoid.
+
 Round parts are represented by their hull at 32 rim points (within 0.1 mm of
 the true surface for a 2.5 cm radius, see :func:`simgrasp.objects.mjcf.part_vertices`).
 """
@@ -281,6 +286,18 @@ def sample_candidates(
     return out
 
 
+def random_candidates(target: str, hulls: list[Hull], table_z: float, rng: np.random.Generator, n: int,
+                      cfg: CandidateConfig | None = None) -> list[Candidate]:
+    """``n`` random grasps on one object: centre on its surface (area-weighted), yaw uniform (see module doc)."""
+    cfg = cfg or CandidateConfig()
+    if n <= 0:
+        return []
+    pts, _ = sample_surface(hulls, 4 * n, rng)
+    pts = pts[pts[:, 2] >= table_z + cfg.table_margin][:n]
+    yaw = rng.uniform(-np.pi / 2, np.pi / 2, len(pts))
+    return [Candidate(position=p.copy(), yaw=float(a), width=float("nan"), target=target) for p, a in zip(pts, yaw)]
+
+
 def contacts_at(hulls: list[Hull], position, yaw: float, cfg: CandidateConfig | None = None,
                 table_z: float = 0.0, levels: int = 6) -> float | None:
     """Opening (m) the jaws need to come down around ``position`` along ``yaw``; None if nothing is between them.
@@ -307,7 +324,7 @@ def contacts_at(hulls: list[Hull], position, yaw: float, cfg: CandidateConfig | 
     if not hit.any():
         return None
     need = 2.0 * float(np.max(np.maximum(np.abs(t_first[hit] - _RAY_REACH), np.abs(t_last[hit] - _RAY_REACH))))
-    if need + 2 * cfg.min_clearance > cfg.max_opening:
+    if need + 2 * cfg.min_clearance > cfg.max_opening:  # max_opening=inf: the width whatever it is
         return None
     return need
 

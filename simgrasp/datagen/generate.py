@@ -2,10 +2,13 @@
 
 One scene, from its own seed ``derive_seed(run seed, scene index)`` only:
 
-1. **Objects**: procedural training shapes only (never household50, checked
+1. **Objects** (``objects``): the procedural stream (:mod:`simgrasp.objects.procedural`),
+   the rescaled pybullet ``random_urdfs`` meshes (:mod:`simgrasp.objects.random_urdfs`),
+   ``both`` (even groups procedural, odd groups random_urdfs), or a trainable
+   set / folder; never household50, ycb50 or a YCB-derived object (checked
    by :func:`simgrasp.objects.library.require_trainable`).  Scenes come in
-   *object groups*: group g owns the procedural objects
-   ``proc_<seed>_<g * objects_per_group + k>`` and the ``scenes_per_group``
+   *object groups*: group g owns the objects
+   ``<g * objects_per_group + k>`` of its stream and the ``scenes_per_group``
    scenes ``g * scenes_per_group ...``; each scene shows one object of its
    group alone (``p_single``) or a small pile of 2-5 of them.  The group is
    the scene's object id (its folder name, what object-wise splits group on),
@@ -19,25 +22,33 @@ One scene, from its own seed ``derive_seed(run seed, scene index)`` only:
    benchmark's own sensor model, preset ``stereo``) makes the noisy "stereo"
    depth from the perfect one.
 4. **Candidates** (:mod:`simgrasp.datagen.candidates`): antipodal top-down
-   pairs from the object geometry, about ``candidates_per_scene`` in all.
+   pairs from the object geometry, and random grasps (random surface point,
+   random yaw, no antipodal test: ``random_fraction`` of the budget, and
+   whatever the antipodal ones leave of it), tried until
+   ``candidates_per_scene`` have been run in the physics (or
+   ``max_draws_factor`` times that many were drawn).
 5. **Execution exactly as the benchmark would**: each candidate becomes an
    image grasp (pixel, angle, opening in pixels), which goes through the
    benchmark's own image-to-world conversion (``DetectorPolicy.propose``:
    depth read at the pixel, TCP 2 cm below it, clamped above the table) and
-   width rule (``apply_width``: w_c = mu * w_o); the opening is set from the
-   object's width at the height the TCP will actually reach.
+   width rule (``apply_width``: w_c = mu * w_o); the opening is the label
+   rule (:mod:`simgrasp.datagen.labels`) of the object's width at the height
+   the TCP will actually reach (a random grasp wider than the hand opens fully).
 6. **Verification in the physics** (:mod:`simgrasp.datagen.verify`), one
    trial per candidate from the same saved state.
 7. **Labels**: every successful grasp becomes a rectangle centred on its
-   pixel, opening = the finger gap measured at contact + clearance, jaw size
-   = the finger pad, both in pixels at the grasp depth.  The benchmark will
+   pixel, opening = the label rule of W, the finger gap measured at contact
+   (:func:`simgrasp.datagen.labels.opening_for`: W + 2 min(10 mm, 0.25 W)),
+   jaw size = the finger pad, both in pixels at the grasp depth; W itself is
+   stored beside it (``_widths.txt``), and every failed trial is written as a
+   rectangle at its tested opening (``_failures.txt``).  The benchmark will
    open to exactly the label's opening, so a label whose opening differs from
    the one tested by more than ``relabel_tolerance`` is verified again at its
    own opening (if that fails, the tested opening, also verified, is used).
 
 Output (``DIR``): ``<object id>/<scene id>_RGB.png``, ``_perfect_depth.tiff``,
-``_stereo_depth.tiff``, ``_mask.png``, ``_camera.json``, ``_grasps.txt``
-(the Jacquard writer of :mod:`simgrasp.data.writer`) and ``_scene.json``
+``_stereo_depth.tiff``, ``_mask.png``, ``_camera.json``, ``_grasps.txt``,
+``_widths.txt``, ``_failures.txt`` (the Jacquard writer of :mod:`simgrasp.data.writer`) and ``_scene.json``
 (objects, poses, every candidate and its outcome); ``scenes.jsonl`` (one
 record per finished scene with its wall and CPU time: the resume log and the
 progress on disk) and ``manifest.json``.  A scene's
@@ -63,7 +74,7 @@ from simgrasp.sensors.presets import NOISE_PRESETS, TRAINING_NOISE
 from simgrasp.datagen.verify import VerifyConfig
 
 #: Bumped whenever a change alters the generated data for a given seed and config.
-GENERATOR_VERSION = "1"
+GENERATOR_VERSION = "2"
 SCENE_SUFFIX = "_scene.json"
 STEREO_SUFFIX = "_stereo_depth.tiff"
 LOG_NAME = "scenes.jsonl"
@@ -76,13 +87,16 @@ class GenerateConfig:
     """Everything that decides the generated data (stored in the manifest; a resume must match it)."""
 
     seed: int = 0
-    objects: str = "procedural"  # the procedural stream of ``seed``, or a trainable object set / folder
+    objects: str = "procedural"  # procedural | random_urdfs | both (streams of ``seed``), or a trainable set / folder
     objects_per_group: int = 5
     scenes_per_group: int = 6
     p_single: float = 0.4
     pile_min: int = 2
     pile_max: int = 5
-    candidates_per_scene: int = 32  # budgeted: ~2.4 s per scene per worker (benchmarks/bench_datagen.py)
+    # Physics-tried candidates per scene (issue 14: at least 128, so that failures are labelled too)
+    candidates_per_scene: int = 128
+    random_fraction: float = 0.5  # of the budget for random (non-antipodal) grasps: half and half
+    max_draws_factor: int = 3  # candidates drawn at most this many times the budget (untried ones: no depth, no contact)
     noise: bool = True
     depth_noise: DepthNoise = field(default_factory=lambda: NOISE_PRESETS[TRAINING_NOISE])
     candidates: CandidateConfig = field(default_factory=CandidateConfig)
@@ -141,9 +155,13 @@ def scene_id(index: int) -> str:
 _SET_CACHE: dict[str, list] = {}
 
 
+#: Endless, seeded object streams (everything else is a finite set or folder).
+STREAMS = ("procedural", "random_urdfs", "both")
+
+
 def _object_set(cfg: GenerateConfig) -> list | None:
-    """The finite object set of ``cfg.objects`` (None for the endless procedural stream), checked trainable."""
-    if cfg.objects == "procedural":
+    """The finite object set of ``cfg.objects`` (None for an endless stream), checked trainable."""
+    if cfg.objects in STREAMS:
         return None
     hit = _SET_CACHE.get(cfg.objects)
     if hit is None:
@@ -166,21 +184,32 @@ def group_of(cfg: GenerateConfig, index: int) -> int:
     return g if objs is None else g % (len(objs) // cfg.objects_per_group)
 
 
+def _stream(cfg: GenerateConfig, group: int) -> tuple[str, int]:
+    """(stream name, group within that stream) of an endless source; ``both`` alternates them."""
+    if cfg.objects == "both":
+        return ("procedural", "random_urdfs")[group % 2], group // 2
+    return cfg.objects, group
+
+
 def object_id(cfg: GenerateConfig, group: int) -> str:
     """The scene's object id (folder name): its object group."""
-    tag = f"proc{cfg.seed}" if cfg.objects == "procedural" else "set"
+    if cfg.objects in STREAMS:
+        tag = {"procedural": "proc", "random_urdfs": "rurdf"}[_stream(cfg, group)[0]] + str(cfg.seed)
+    else:
+        tag = "set"
     return f"{tag}_g{group:05d}"
 
 
 def group_objects(cfg: GenerateConfig, group: int):
-    """The objects of a group (deterministic), checked trainable (household50 is refused)."""
-    from simgrasp.objects import procedural
+    """The objects of a group (deterministic), checked trainable (household50, ycb50, YCB-derived refused)."""
+    from simgrasp.objects import procedural, random_urdfs
     from simgrasp.objects.library import require_trainable
 
     objs = _object_set(cfg)
     k = cfg.objects_per_group
     if objs is None:
-        objs = procedural.sample(cfg.seed, k, start=group * k)
+        name, sub = _stream(cfg, group)
+        objs = (procedural if name == "procedural" else random_urdfs).sample(cfg.seed, k, start=sub * k)
     else:
         objs = objs[group * k:(group + 1) * k]
     return require_trainable(objs, "dataset generation")
@@ -278,20 +307,27 @@ class _Scene:
     state: np.ndarray
 
 
-def _try_candidate(sc: _Scene, c, policy) -> tuple[dict, Any]:
+def _try_candidate(sc: _Scene, c, policy, kind: str) -> tuple[dict, Any, Any]:
     """One candidate through the benchmark's image -> world conversion and the physics.
 
-    Returns the trial record and the label (an image Grasp) if it succeeded, else None.
+    ``kind``: "antipodal" or "random".  Returns the trial record, the label if
+    it succeeded and the failed grasp (at its tested opening) if the physics
+    said no, each as (image Grasp, W in pixels at the grasp depth, W in m), W
+    the object's width at the contact (also the record's ``object_width``).
     """
     from simgrasp.datagen.candidates import contacts_at
+    from simgrasp.datagen.labels import fits, opening_for
     from simgrasp.datagen.verify import verify_grasp
     from simgrasp.gripper import MAX_WIDTH
     from simgrasp.policies.base import apply_width
 
     cfg, cc, camera = sc.cfg, sc.cfg.candidates, sc.obs.camera
-    trial: dict[str, Any] = {"target": c.target, "yaw": round(float(c.yaw), 5), "width_geom": round(c.width, 5)}
+    trial: dict[str, Any] = {"kind": kind, "target": c.target, "yaw": round(float(c.yaw), 5)}
+    if np.isfinite(c.width):
+        trial["width_geom"] = round(c.width, 5)
     surf = _surface_z([h for hs in sc.hulls.values() for h in hs], c.position[:2], sc.workspace.table_z)
-    g = _image_grasp(camera, c.position, c.yaw, min(c.width + 2 * cc.clearance, MAX_WIDTH), cc.jaw, surf)
+    guess = c.width if np.isfinite(c.width) else 0.5 * MAX_WIDTH  # only the proposal's pixel scale
+    g = _image_grasp(camera, c.position, c.yaw, opening_for(guess), cc.jaw, surf)
     policy.detect = lambda *_: [g]
     try:
         executed = policy.propose(sc.obs, _Table(sc.workspace))
@@ -299,27 +335,37 @@ def _try_candidate(sc: _Scene, c, policy) -> tuple[dict, Any]:
         executed, trial["error"] = [], str(exc)[:120]
     if not executed:  # the benchmark would skip this grasp (no valid depth under its pixel)
         trial["status"] = "not_executable"
-        return trial, None
+        return trial, None, None
     wg = executed[0]
-    # The opening the object needs where the TCP will actually be.
-    need = contacts_at(sc.hulls[c.target], wg.position, wg.yaw, cc, table_z=sc.workspace.table_z)
-    if need is None:
+    # The object's width where the TCP will actually be; a random grasp may need more than the hand
+    # has: it opens fully and the physics says what happens.
+    need = contacts_at(sc.hulls[c.target], wg.position, wg.yaw, replace(cc, max_opening=np.inf),
+                       table_z=sc.workspace.table_z)
+    if need is None or (kind == "antipodal" and not fits(need)):
         trial.update(status="no_contact_at_height", z=round(float(wg.position[2]), 4))
-        return trial, None
-    wg.width_open = min(need + 2 * cc.clearance, MAX_WIDTH)
+        return trial, None, None
+    wg.width_open = opening_for(need)
     wg = apply_width(wg, "adaptive", cfg.verify.mu)
     res = verify_grasp(sc.rig, sc.state, c.target, wg.position, wg.yaw, wg.width_open, cfg.verify)
     trial.update(res.to_dict())
     trial["position"] = [round(float(v), 5) for v in wg.position]
     trial["pixel"] = [round(float(g.x), 2), round(float(g.y), 2)]
+    trial["width_need"] = round(float(need), 6)
+
+    def image(width_open: float, width: float):
+        img = _image_grasp(camera, wg.position, wg.yaw, width_open, cc.jaw, surf)
+        img.x, img.y = g.x, g.y  # centred on the pixel the benchmark read; only the opening changes
+        return img, width * img.width_open / max(width_open, 1e-9), width
+
     if not res.success:
-        return trial, None
-    # The label's opening is the gap the fingers met the object at, plus clearance.  The
-    # benchmark will open to exactly that, so when it differs from the opening just tested the
-    # grasp is verified again at the label's opening; if that fails, the tested (also
-    # verified) opening is the label.
-    gap = res.contact_width if res.contact_width is not None else res.final_width
-    w_label = min(gap + 2 * cc.clearance, MAX_WIDTH)
+        trial["object_width"] = round(float(need), 6)
+        return trial, None, image(wg.width_open, need)
+    # W is the gap the fingers met the object at (measured; the geometric width if only one
+    # finger touched), the label's opening the rule's for W.  The benchmark will open to exactly
+    # that, so when it differs from the opening just tested the grasp is verified again at the
+    # label's opening; if that fails, the tested (also verified) opening is the label.
+    width = res.contact_width if res.contact_width is not None else need
+    w_label = opening_for(width)
     trial["label_opening"] = "contact"
     if abs(w_label - wg.width_open) > cfg.relabel_tolerance:
         again = verify_grasp(sc.rig, sc.state, c.target, wg.position, wg.yaw, w_label, cfg.verify)
@@ -327,14 +373,15 @@ def _try_candidate(sc: _Scene, c, policy) -> tuple[dict, Any]:
         if not again.success:
             trial["label_opening"] = "tested"
             w_label = wg.width_open
-    label = _image_grasp(camera, wg.position, wg.yaw, w_label, cc.jaw, surf)
-    label.x, label.y = g.x, g.y  # centred on the pixel the benchmark read; only the opening changes
+    label = image(w_label, width)
+    trial["object_width"] = round(float(width), 6)
     trial["label_width"] = round(float(w_label), 6)
-    trial["label_width_px"] = round(float(label.width_open), 3)
-    return trial, label
+    trial["label_width_px"] = round(float(label[0].width_open), 3)
+    return trial, label, None
 
 
-def _write_scene(out_dir: Path, oid: str, sid: str, sc: _Scene, labels: list, stereo, scene_doc: dict) -> None:
+def _write_scene(out_dir: Path, oid: str, sid: str, sc: _Scene, labels: list, failures: list, stereo,
+                 scene_doc: dict) -> None:
     """Write the scene's files into a temporary folder, then move them into ``out_dir/oid``, the record last."""
     from simgrasp.data.jacquard import GRASPS_SUFFIX
     from simgrasp.data.sample import Sample
@@ -345,8 +392,16 @@ def _write_scene(out_dir: Path, oid: str, sid: str, sc: _Scene, labels: list, st
     if tmp_root.exists():
         shutil.rmtree(tmp_root)
     obs = sc.obs
-    sample = Sample(rgb=obs.rgb, depth=obs.depth, rects=as_rects(labels) if labels else np.zeros((0, 4, 2)),
-                    object_id=oid, sample_id=sid, camera=obs.camera)
+
+    def rects(gs):
+        return as_rects([x[0] for x in gs]) if gs else np.zeros((0, 4, 2))
+
+    def widths(gs):
+        return np.array([x[1:] for x in gs], float).reshape(-1, 2)
+
+    sample = Sample(rgb=obs.rgb, depth=obs.depth, rects=rects(labels), object_id=oid, sample_id=sid,
+                    camera=obs.camera, widths=widths(labels), failures=rects(failures),
+                    failure_widths=widths(failures))
     prefix = write_sample(tmp_root, sample, mask=(obs.mask >= 0))
     if stereo is not None:
         write_depth_tiff(prefix.with_name(sid + STEREO_SUFFIX), stereo)
@@ -362,7 +417,7 @@ def _write_scene(out_dir: Path, oid: str, sid: str, sc: _Scene, labels: list, st
 def run_scene(cfg: GenerateConfig, index: int, out_dir: Path) -> dict:
     """Generate, verify and write scene ``index``; returns its record (also in its ``_scene.json``)."""
     from simgrasp.bench.runner import derive_seed
-    from simgrasp.datagen.candidates import object_hulls, sample_candidates
+    from simgrasp.datagen.candidates import object_hulls, random_candidates, sample_candidates
     from simgrasp.sensors.depth_noise import apply_depth_noise
     from simgrasp.datagen.rig import PlacedObject, Rig
     from simgrasp.policies.image import DetectorPolicy
@@ -397,24 +452,43 @@ def run_scene(cfg: GenerateConfig, index: int, out_dir: Path) -> dict:
     start_poses = {n: [v.tolist() for v in rig.object_pose(n)] for n in names}
     timing["rig"] = time.perf_counter() - t
 
-    # Candidates per object, the scene's budget shared evenly.
+    # Antipodal candidates per object, their share of the budget spread evenly; then random
+    # grasps on randomly chosen objects until the budget of physics-tried candidates is spent.
     t = time.perf_counter()
-    per_obj = max(1, int(np.ceil(cfg.candidates_per_scene / max(len(names), 1))))
+    budget = cfg.candidates_per_scene
+    n_anti = budget - int(round(cfg.random_fraction * budget))
+    per_obj = max(1, int(np.ceil(n_anti / max(len(names), 1)))) if n_anti > 0 else 0
     ccfg = replace(cfg.candidates, per_object=per_obj)
-    cands = []
-    for n in names:
+    anti = []
+    for n in names if per_obj else []:
         others = [h for k in names if k != n for h in hulls[k]]
-        cands += sample_candidates(n, hulls[n], others, workspace.table_z, cand_rng, ccfg)
+        anti += sample_candidates(n, hulls[n], others, workspace.table_z, cand_rng, ccfg)
+    anti = anti[:n_anti]
     timing["candidates"] = time.perf_counter() - t
 
     t = time.perf_counter()
     policy = DetectorPolicy(lambda *_: [], "datagen", mu=cfg.verify.mu)
-    trials, labels = [], []
-    for c in cands:
-        trial, label = _try_candidate(sc, c, policy)
+    trials, labels, failures = [], [], []
+    tried = 0
+
+    def attempt(c, kind: str) -> None:
+        nonlocal tried
+        trial, label, failure = _try_candidate(sc, c, policy, kind)
         trials.append(trial)
+        tried += "success" in trial
         if label is not None:
             labels.append(label)
+        if failure is not None:
+            failures.append(failure)
+
+    for c in anti:
+        attempt(c, "antipodal")
+    draws = len(anti)
+    while tried < budget and draws < cfg.max_draws_factor * budget:
+        n = names[int(cand_rng.integers(len(names)))]
+        for c in random_candidates(n, hulls[n], workspace.table_z, cand_rng, 1, cfg.candidates):
+            attempt(c, "random")
+        draws += 1
     timing["verify"] = time.perf_counter() - t
 
     t = time.perf_counter()
@@ -422,13 +496,16 @@ def run_scene(cfg: GenerateConfig, index: int, out_dir: Path) -> dict:
     record = {
         "scene": sid, "index": int(index), "object_id": oid, "group": group,
         "objects": [specs[n].name for n in names], "n_objects": len(names),
-        "placement": place_info, "candidates": len(cands), "verified": sum(1 for tr in trials if "success" in tr),
+        "placement": place_info, "candidates": len(trials), "verified": tried,
+        "verified_random": sum(1 for tr in trials if "success" in tr and tr["kind"] == "random"),
+        "succeeded_random": sum(1 for tr in trials if tr.get("success") and tr["kind"] == "random"),
         "reverified": sum(1 for tr in trials if "relabel" in tr),
         "succeeded": n_ok, "grasps": len(labels), "success": n_ok > 0, "seed": int(seed),
     }
     # Only deterministic content in the scene file (timings go to the run log), so the same
     # seed gives byte-identical files.
-    _write_scene(out_dir, oid, sid, sc, labels, stereo, {"record": record, "poses": start_poses, "trials": trials})
+    _write_scene(out_dir, oid, sid, sc, labels, failures, stereo,
+                 {"record": record, "poses": start_poses, "trials": trials})
     timing["write"] = time.perf_counter() - t
     record = dict(record, timing={k: round(v, 4) for k, v in timing.items()})
     record["wall_time"] = round(time.perf_counter() - t_start, 4)
@@ -490,7 +567,7 @@ def build_manifest(cfg: GenerateConfig, n_scenes: int, results: list[dict], stat
         "status": status,
         "config": cfg.to_dict(),
         "format": "jacquard: <object_id>/<scene>_{RGB.png,perfect_depth.tiff,stereo_depth.tiff,mask.png,camera.json,"
-                  "grasps.txt,scene.json}",
+                  "grasps.txt,widths.txt,failures.txt,failure_widths.txt,scene.json}",
         "totals": {
             "scenes_done": len(ok), "scenes_failed": len(scenes) - len(ok),
             "candidates_verified": tried, "candidates_succeeded": won,
