@@ -12,7 +12,7 @@ from simgrasp.datagen.generate import LOG_NAME, MANIFEST_NAME, TMP_DIR, Generate
 
 SEED = 11
 N = 3
-CANDIDATES = 4
+CANDIDATES = 6
 
 
 @pytest.fixture(scope="module")
@@ -48,7 +48,8 @@ def test_writes_jacquard_the_reader_parses(one_worker):
         scene = man["scenes"][i]
         assert scene["object_id"] == s.object_id and scene["grasps"] == len(r)
         assert all(o.startswith("proc_") for o in scene["objects"])
-        assert scene["succeeded"] <= scene["verified"] <= scene["candidates"] <= CANDIDATES + scene["n_objects"]
+        assert scene["succeeded"] <= scene["verified"] <= CANDIDATES  # the physics-tried budget
+        assert scene["verified"] <= scene["candidates"] <= 3 * CANDIDATES  # max_draws_factor: untried ones drawn too
         noisy = stereo.load(i).depth
         assert (noisy == 0).any() and not np.array_equal(noisy, s.depth)  # holes and noise in stereo depth
         assert np.isfinite(s.depth).all() and (s.depth > 0).all()  # perfect depth untouched
@@ -114,9 +115,74 @@ def test_labels_convert_back_to_the_verified_grasps(one_worker):
             assert max(wg.position[2], z_min) == pytest.approx(t["position"][2], abs=1e-3)
             assert angle_diff(wg.yaw, t["yaw"]) < 1e-3
             assert wg.width_open == pytest.approx(t["label_width"], abs=1e-3)
-            if t["label_opening"] == "contact":  # the finger gap at contact + 2 x 1 cm clearance
-                assert t["label_width"] == pytest.approx(min(t["contact_width"] + 0.02, 0.08), abs=1e-6)
+            if t["label_opening"] == "contact":  # the oracle's rule on W, the finger gap at contact
+                W = t["contact_width"] if t["contact_width"] is not None else t["width_need"]
+                assert t["object_width"] == pytest.approx(W, abs=1e-6)
+                room = max(0.002, min(0.01, 0.25 * W))
+                assert t["label_width"] == pytest.approx(min(W + 2 * room, 0.08), abs=1e-6)
             else:  # re-verified at that opening, it failed: the label keeps the tested opening
                 assert not t["relabel"]["success"] and t["label_width"] == pytest.approx(t["width_open"], abs=1e-6)
             checked += 1
     assert checked > 0
+
+
+def test_widths_and_failures_are_stored_and_old_datasets_still_read(one_worker, tmp_path):
+    """W beside every label, every failed physics trial as a rectangle; a dataset without them reads as before."""
+    import shutil
+
+    from simgrasp.data.jacquard import FAILURE_WIDTHS_SUFFIX, FAILURES_SUFFIX, WIDTHS_SUFFIX
+
+    reader = JacquardReader(one_worker)
+    kinds = set()
+    n_fail = 0
+    for i in range(len(reader)):
+        s = reader.load(i)
+        scene = json.loads((reader.prefixes[i].parent / f"{s.sample_id}_scene.json").read_text())
+        tried = [t for t in scene["trials"] if "success" in t]
+        kinds |= {t["kind"] for t in tried}
+        won = [t for t in tried if t["success"]]
+        lost = [t for t in tried if not t["success"]]
+        assert s.widths.shape == (len(won), 2) and s.failures.shape == (len(lost), 4, 2)
+        assert s.failure_widths.shape == (len(lost), 2)
+        for (w_px, w_m), t, rect in zip(s.widths, won, s.rects):
+            assert w_m == pytest.approx(t["object_width"], abs=1e-6)
+            opening_px = np.linalg.norm(rect[1] - rect[0])
+            assert w_px / opening_px == pytest.approx(w_m / t["label_width"], rel=1e-3)  # same pixel scale
+        for (_, w_m), t, rect in zip(s.failure_widths, lost, s.failures):
+            assert w_m == pytest.approx(t["width_need"], abs=1e-6)
+            assert t["status"] != "success"
+        n_fail += len(lost)
+    assert kinds == {"antipodal", "random"}
+    assert n_fail > 0  # failures are labelled, not left untested
+
+    old = tmp_path / "old"
+    shutil.copytree(one_worker, old)
+    for suffix in (WIDTHS_SUFFIX, FAILURES_SUFFIX, FAILURE_WIDTHS_SUFFIX):
+        for p in old.rglob("*" + suffix):
+            p.unlink()
+    r_old = JacquardReader(old)
+    for i in range(len(r_old)):
+        s = r_old.load(i)
+        assert s.widths is None and s.failures is None and s.failure_widths is None
+        assert np.array_equal(s.rects, reader.load_rects(i))
+
+
+def test_labels_and_failures_replay_to_their_outcome(one_worker):
+    """SGT's scene replay starts from the state the labels were tried in: the same outcomes come back."""
+    from simgrasp.grasp.rect import rect_to_grasp
+    from simgrasp.nets.sgt import SceneReplay
+
+    reader = JacquardReader(one_worker)
+    same = total = 0
+    for i in range(len(reader)):
+        s = reader.load(i)
+        replay = SceneReplay(one_worker, s.object_id, s.sample_id)
+        for rects, want in ((s.rects, True), (s.failures, False)):
+            for r in rects:
+                rec = replay.try_grasp(rect_to_grasp(r), s.rgb, s.depth, s.camera)
+                same += rec["success"] == want
+                total += 1
+    assert total > 0
+    # Not all: a label's opening is only re-verified when it is more than relabel_tolerance (2 mm) from
+    # the tested one, and the image -> world step reads the opening back within 1 mm.
+    assert same / total >= 0.9, f"{same}/{total} grasps replay to their labelled outcome"

@@ -47,7 +47,7 @@ def format_widths(widths) -> str:
 
 def _check_widths(widths, n: int, what: str) -> None:
     if np.asarray(widths).reshape(-1, 2).shape[0] != n:
-        raise SimgraspError(f"{len(np.asarray(widths))} {what} widths for {n} {what}")
+        raise SimgraspError(f"{len(np.asarray(widths))} {what} widths for {n} {what}s")
 
 
 def write_sample(root: str | Path, sample: Sample, mask: np.ndarray | None = None) -> Path:

@@ -447,9 +447,14 @@ def run_scene(cfg: GenerateConfig, index: int, out_dir: Path) -> dict:
     t = time.perf_counter()
     rig = Rig([PlacedObject(n, specs[n], *poses[n]) for n in names], sleep=cfg.sleep)
     rig.settle(max_time=cfg.rig_settle_time)
-    hulls = {n: object_hulls(specs[n], *rig.object_pose(n)) for n in names}
+    settled = {n: rig.object_pose(n) for n in names}
+    # The trials start from a rig built at the settled poses, at rest: exactly the state that
+    # ``nets.sgt.SceneReplay`` rebuilds from the poses in _scene.json, so a label replays to the
+    # same outcome (the settled rig's residual velocities and solver warm start are not saved).
+    rig = Rig([PlacedObject(n, specs[n], *settled[n]) for n in names], sleep=cfg.sleep)
+    hulls = {n: object_hulls(specs[n], *settled[n]) for n in names}
     sc = _Scene(cfg, obs, workspace, specs, hulls, rig, rig.get_state())
-    start_poses = {n: [v.tolist() for v in rig.object_pose(n)] for n in names}
+    start_poses = {n: [v.tolist() for v in settled[n]] for n in names}
     timing["rig"] = time.perf_counter() - t
 
     # Antipodal candidates per object, their share of the budget spread evenly; then random
@@ -487,6 +492,8 @@ def run_scene(cfg: GenerateConfig, index: int, out_dir: Path) -> dict:
     while tried < budget and draws < cfg.max_draws_factor * budget:
         n = names[int(cand_rng.integers(len(names)))]
         for c in random_candidates(n, hulls[n], workspace.table_z, cand_rng, 1, cfg.candidates):
+            # The grasp is on whatever the camera sees there (a side point of n may lie under another object).
+            c.target = _top_object(hulls, c.position[:2]) or n
             attempt(c, "random")
         draws += 1
     timing["verify"] = time.perf_counter() - t
@@ -511,6 +518,19 @@ def run_scene(cfg: GenerateConfig, index: int, out_dir: Path) -> dict:
     record["wall_time"] = round(time.perf_counter() - t_start, 4)
     record["cpu_time"] = round(time.process_time() - cpu_start, 4)
     return record
+
+
+def _top_object(hulls: dict, xy) -> str | None:
+    """The object whose surface is highest above (x, y) (what SGT's replay takes as the target)."""
+    from simgrasp.datagen.candidates import ray_union
+
+    best, best_t = None, np.inf
+    o, d = np.array([[xy[0], xy[1], 1.0]]), np.array([[0.0, 0.0, -1.0]])
+    for name, hs in hulls.items():
+        t = ray_union(hs, o, d)[0][0]
+        if np.isfinite(t) and t < best_t:
+            best, best_t = name, float(t)
+    return best
 
 
 def _surface_z(hulls, xy, table_z: float) -> float:
