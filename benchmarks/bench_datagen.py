@@ -13,6 +13,7 @@ benchmark's arm cell and reports the agreement.
     python benchmarks/bench_datagen.py                      # 40 scenes, 2 workers
     python benchmarks/bench_datagen.py --scenes 20 --workers 1 --check-physics 40 --check-cell 40
     python benchmarks/bench_datagen.py --json out.json
+    nice python benchmarks/bench_datagen.py --scenes 10 --workers 1 --objects both --project 2000   # issue 14
 """
 from __future__ import annotations
 
@@ -171,6 +172,8 @@ def main() -> None:
                     help="replay K verified candidates as generated and with every object simulated; compare")
     ap.add_argument("--no-sleep", action="store_true", help="generate without island sleeping (dataset generate --no-sleep)")
     ap.add_argument("--candidates", type=int, default=None, help="candidates per scene (default: the generator's)")
+    ap.add_argument("--objects", default=None, help="object source (dataset generate --objects; default: the generator's)")
+    ap.add_argument("--project", type=int, default=3000, metavar="N", help="project the wall time of N scenes (default 3000)")
     ap.add_argument("--check-cell", type=int, default=0, metavar="K",
                     help="execute K candidates with the benchmark's arm cell and compare outcomes")
     ap.add_argument("--checks-only", action="store_true", help="run only the checks on an existing --out dataset")
@@ -194,7 +197,8 @@ def main() -> None:
             report["cell_check"] = check_cell(out, args.check_cell)
         print(json.dumps(report, indent=1))
         return
-    extra = (["--no-sleep"] if args.no_sleep else []) + (["--candidates", str(args.candidates)] if args.candidates else [])
+    extra = ((["--no-sleep"] if args.no_sleep else []) + (["--candidates", str(args.candidates)] if args.candidates else [])
+             + (["--objects", args.objects] if args.objects else []))
     wall, man, log = run_generate(out, args.scenes, args.workers, args.seed, extra)
     tot = man["totals"]
     phases: dict[str, float] = {}
@@ -217,7 +221,10 @@ def main() -> None:
         "verified_candidates_per_min": round(60 * tot["candidates_verified"] / wall, 1),
         "physics_trials_per_min": round(60 * (tot["candidates_verified"] + sum(r.get("reverified", 0) for r in log)) / wall, 1),
         "grasps_per_min": round(60 * tot["grasps"] / wall, 1),
-        "projected_min_for_3000_scenes": round(3000 * wall / args.scenes / 60, 1),
+        f"projected_h_for_{args.project}_scenes": round(args.project * wall / args.scenes / 3600, 2),
+        f"projected_cpu_h_for_{args.project}_scenes": round(args.project * sum(r.get("cpu_time", 0.0) for r in log)
+                                                            / max(len(log), 1) / 3600, 2),
+        "mb_per_scene": round(sum(p.stat().st_size for p in out.rglob("*") if p.is_file()) / 1e6 / args.scenes, 3),
         "s_per_scene_per_worker": round(scene_wall / max(len(log), 1), 3),
         # CPU time of the scene function (the main thread; the renderer's own threads are not in it)
         "cpu_s_per_scene": round(sum(r.get("cpu_time", 0.0) for r in log) / max(len(log), 1), 3),
