@@ -186,3 +186,19 @@ def test_labels_and_failures_replay_to_their_outcome(one_worker):
     # Not all: a label's opening is only re-verified when it is more than relabel_tolerance (2 mm) from
     # the tested one, and the image -> world step reads the opening back within 1 mm.
     assert same / total >= 0.9, f"{same}/{total} grasps replay to their labelled outcome"
+
+
+def test_replay_refuses_a_dataset_of_another_generator_version(one_worker, tmp_path):
+    """Objects are rebuilt from the seed: a version-1 dataset's shapes are not this generator's."""
+    import shutil
+
+    from simgrasp.errors import SimgraspError
+    from simgrasp.nets.sgt import SceneReplay
+
+    old = tmp_path / "v1"
+    shutil.copytree(one_worker, old)
+    man = json.loads((old / MANIFEST_NAME).read_text())
+    (old / MANIFEST_NAME).write_text(json.dumps(dict(man, generator_version="1")))
+    reader = JacquardReader(old)
+    with pytest.raises(SimgraspError, match="generator version 1"):
+        SceneReplay(old, reader.object_ids[0], reader.sample_ids[0])

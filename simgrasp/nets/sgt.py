@@ -37,13 +37,20 @@ class SGTResult:
 def _generate_config(root: Path):
     from simgrasp.datagen.generate import GenerateConfig
 
+    from simgrasp.datagen.generate import GENERATOR_VERSION
+
     p = root / "manifest.json"
     try:
         man = json.loads(p.read_text())
-        return GenerateConfig.from_dict(man["config"])
+        cfg = GenerateConfig.from_dict(man["config"])
     except (OSError, ValueError, KeyError, TypeError):
         raise SimgraspError(f"{root}: no simgrasp dataset manifest ({p}); simulated grasp trials need a "
                             "dataset made by `simgrasp dataset generate`") from None
+    # The scene's objects are rebuilt from the generator's seed: another generator version makes other shapes.
+    if man.get("generator_version") != GENERATOR_VERSION:
+        raise SimgraspError(f"{root} was made by dataset generator version {man.get('generator_version')}; this "
+                            f"simgrasp rebuilds the scenes of version {GENERATOR_VERSION} only")
+    return cfg
 
 
 class SceneReplay:
