@@ -50,7 +50,7 @@ class CeilingConfig:
 
     budget: int = DEFAULT_BUDGET  # candidates simulated per attempt, at most
     samples_per_object: int = 16  # antipodal samples proposed per object
-    clutter_successes: int = 3  # verified successes compared for disturbance in clutter
+    clutter_successes: int = 2  # verified successes compared for disturbance in clutter (each costs a grasp)
     # The TCP goes no deeper than this below the object's top: the Franka finger is
     # 54 mm long from the hand's palm (assets/panda/hand_body.xml) and the palm must clear the top.
     max_depth_below_top: float = 0.04
