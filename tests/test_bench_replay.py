@@ -12,10 +12,10 @@ from simgrasp.bench.runner import read_results
 from simgrasp.bench.summary import kind
 from simgrasp.cli import main
 
-# With the oracle at seed 0: the AA battery is lifted, the bowl slips out of a squeeze that held it,
+# With the geometric oracle (it never tries a grasp, so it also makes failures) at seed 0: the AA battery is lifted, the bowl slips out of a squeeze that held it,
 # a box of brittle material (cracks at 35 N, under the default 40 N grasp) is damaged.  Measured with
 # this run; test_run_has_the_kinds says so if the physics changes it.
-SINGLE = ["bench", "single", "--policy", "oracle", "--trials", "3", "--seed", "0", "--no-progress",
+SINGLE = ["bench", "single", "--policy", "geometric", "--trials", "3", "--seed", "0", "--no-progress",
           "--report-videos", "0"]
 
 
