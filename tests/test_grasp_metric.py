@@ -4,6 +4,7 @@ import pytest
 
 from simgrasp.grasp import Grasp, accuracy, grasp_to_rect, is_correct, rect_iou
 from simgrasp.grasp.metric import clip_convex, polygon_area
+from simgrasp.grasp.rect import params_to_rects
 
 
 def box(x0, y0, x1, y1):
@@ -100,3 +101,35 @@ def test_agrees_with_opencv_convex_intersection():
         area, _ = cv2.intersectConvexConvex(a.astype(np.float32), b.astype(np.float32))
         ours = abs(polygon_area(clip_convex(a, b)))
         assert ours == pytest.approx(max(area, 0.0), rel=1e-3, abs=1e-3)
+
+
+def test_width_aware_metric_on_hand_made_rectangles():
+    from simgrasp.grasp.metric import is_correct_width, max_iou_width, width_aware_accuracy, width_error
+
+    # label: opening 40 px along x, jaw 10 px, centred at (50, 50)
+    label = params_to_rects(50.0, 50.0, 0.0, 40.0, 10.0)
+    same_place = lambda w: params_to_rects(50.0, 50.0, 0.0, w, 10.0)[0]  # noqa: E731
+    # opening 48 px: IoU 40/48 = 0.833, width off by 20 % -> correct both ways
+    assert max_iou_width(same_place(48.0), label) == pytest.approx(40 / 48)
+    assert is_correct_width(same_place(48.0), label)
+    assert width_error(same_place(48.0), label) == pytest.approx(0.2)
+    # opening 52 px: IoU 40/52 = 0.77 passes the rectangle metric, but 30 % too wide
+    assert is_correct(same_place(52.0), label) and not is_correct_width(same_place(52.0), label)
+    assert width_error(same_place(52.0), label) == pytest.approx(0.3)
+    # 30 px (25 % narrower, on the limit) passes; 29 px (27.5 %) does not; IoU 0.75 and 0.725 both pass Jaccard
+    assert is_correct_width(same_place(30.0), label) and not is_correct_width(same_place(29.0), label)
+    assert is_correct(same_place(29.0), label)
+    # 4x too wide: IoU 40/160 = 0.25, not above the threshold -> wrong either way
+    assert not is_correct(same_place(160.0), label)
+    # the width is judged on the label that also passes angle: a second label of the right width at 90 deg
+    # does not rescue a wrong-width match
+    crossed = np.concatenate([label, params_to_rects(50.0, 50.0, np.pi / 2, 52.0, 10.0)])
+    assert not is_correct_width(same_place(52.0), crossed)
+    # ...but one of the right width at the same angle does
+    both = np.concatenate([label, params_to_rects(50.0, 50.0, 0.0, 50.0, 10.0)])
+    assert is_correct_width(same_place(52.0), both)
+    assert width_error(same_place(52.0), both) == pytest.approx(0.04)  # matched to the best-overlapping label
+    # far from every label: the error is against the nearest label's opening
+    assert width_error(params_to_rects(150.0, 50.0, 0.0, 20.0, 10.0)[0], both) == pytest.approx(0.5)
+    acc = width_aware_accuracy([same_place(48.0), same_place(52.0), None], [label, label, label], thresholds=(0.25,))
+    assert acc == {0.25: pytest.approx(1 / 3)}

@@ -119,9 +119,17 @@ def test_same_seed_same_weights_and_resume_continues_exactly(data, tmp_path):
     assert all(torch.equal(a[k], c[k]) for k in a)
     assert load_checkpoint(tmp_path / "c" / "last.pt").provenance["epochs"] == 2
     with pytest.raises(SimgraspError, match="already holds a run"):
-        train(cfg("a", 3), progress=False)
+        train(cfg("a", 3), resume=False, progress=False)
     with pytest.raises(SimgraspError, match="already trained 2 of 2"):
         train(cfg("a", 2), resume=True, progress=False)
+    # re-running the same command (no resume flag) continues the run, and a finished one is left alone
+    train(cfg("c", 3), progress=False)
+    ck = load_checkpoint(tmp_path / "c" / "last.pt")
+    assert ck.provenance["epochs"] == 3 and len(ck.provenance["resumed_with"]) == 2
+    assert train(cfg("c", 3), progress=False).epochs_done == 3
+    assert load_checkpoint(tmp_path / "c" / "last.pt").provenance["epochs"] == 3
+    with pytest.raises(SimgraspError, match="settings differ"):
+        train(TrainConfig(**{**cfg("c", 4).to_dict(), "lr": 1e-4}), progress=False)
 
 
 def test_clear_errors(data, run, tmp_path):
@@ -137,3 +145,34 @@ def test_clear_errors(data, run, tmp_path):
     write_fixture(other, n=20, seed=9)
     with pytest.raises(SimgraspError, match="not the dataset"):
         evaluate_checkpoint(str(other), str(run / "best.pt"))
+
+
+def test_eval_fold_all_scores_a_dataset_the_checkpoint_was_not_trained_on(data, run, tmp_path, capsys):
+    foreign = tmp_path / "foreign"
+    write_fixture(tmp_path / "two", n=2, n_objects=2, seed=11)  # 2 images: too few for the 3-fold split
+    with pytest.raises(SimgraspError, match="too few for a"):
+        evaluate_checkpoint(str(tmp_path / "two"), str(run / "best.pt"))
+    assert evaluate_checkpoint(str(tmp_path / "two"), str(run / "best.pt"), fold="all").n_images == 2
+    write_fixture(foreign, n=6, n_objects=2, seed=11)
+    with pytest.raises(SimgraspError, match="not the dataset"):
+        evaluate_checkpoint(str(foreign), str(run / "best.pt"))
+    res = evaluate_checkpoint(str(foreign), str(run / "best.pt"), fold="all")
+    assert res.n_images == 6 and res.fold == "all" and len(res.best_iou) == len(res.width_err) == 6
+    assert res.decode["jaw_length"] == pytest.approx(0.12 * H * SIZE / H, rel=0.05)  # that dataset's own jaw
+    # the same images scored one by one with the metric agree
+    ck = load_checkpoint(run / "best.pt")
+    ds = GraspDataset(open_reader(foreign), None, PreprocessConfig.from_dict(ck.preprocess))
+    again = evaluate_net(Detector.from_checkpoint(ck, channels_last=False).net, ds, res.decode)
+    assert again.best_iou == res.best_iou and again.accuracy_width == res.accuracy_width
+    assert all(w <= a for w, a in zip(res.best_iou_width, res.best_iou))
+    assert main(["eval", "--data", str(foreign), "--checkpoint", str(run / "best.pt"), "--fold", "all", "--json",
+                 "--threads", "1"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["n_images"] == 6 and out["accuracy"]["0.25"] == res.accuracy[0.25]
+    assert out["accuracy_width"]["0.25"] == res.accuracy_width[0.25]
+    assert main(["eval", "--data", str(foreign), "--checkpoint", str(run / "best.pt"), "--fold", "all",
+                 "--threads", "1"]) == 0
+    assert "width within 25%" in capsys.readouterr().out
+    # its own training data is refused: --fold all is for data it has not seen
+    with pytest.raises(SimgraspError, match="was trained on"):
+        evaluate_checkpoint(str(data), str(run / "best.pt"), fold="all")

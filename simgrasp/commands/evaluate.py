@@ -13,11 +13,14 @@ def register(sub) -> None:
                     "fold is the one training held out, and prints the rectangle-metric accuracy of the top "
                     "grasp per image at Jaccard 0.20 0.25 0.30 0.35 0.40 (angle within 30 deg).",
     )
-    p.add_argument("--data", required=True, help="the dataset folder the checkpoint was trained on")
+    p.add_argument("--data", required=True, help="the dataset folder the checkpoint was trained on (or, with "
+                   "--fold all, any dataset folder it was not trained on: Cornell, Jacquard or simgrasp)")
     p.add_argument("--checkpoint", required=True, help="a .pt file written by simgrasp train")
     p.add_argument("--split", default=None, choices=["image", "object"],
                    help="must match the checkpoint's training split (default: the checkpoint's)")
-    p.add_argument("--fold", default="test", choices=["test", "val", "train"], help="fold to score (default test)")
+    p.add_argument("--fold", default="test", choices=["test", "val", "train", "all"],
+                   help="fold to score (default test); 'all': every image of a dataset the checkpoint was not "
+                        "trained on, no split (the cross-dataset test)")
     p.add_argument("--jaw", default="model", choices=["model", "ratio"],
                    help="jaw size of the scored rectangle: the checkpoint's (the training labels' one jaw, "
                         "default) or width / 2 (the GG-CNN / GR-ConvNet convention)")
@@ -37,6 +40,10 @@ def run(args: argparse.Namespace) -> int:
                               batch_size=args.batch_size, threads=args.threads, jaw=args.jaw)
     sgt = None
     if args.sgt:
+        if args.fold == "all":
+            from simgrasp.errors import SimgraspError
+
+            raise SimgraspError("--sgt scores a fold of the checkpoint's own simgrasp dataset, not --fold all")
         from simgrasp.nets.sgt import sgt_checkpoint
 
         sgt = sgt_checkpoint(args.data, args.checkpoint, fold=args.fold, threads=args.threads)

@@ -11,8 +11,12 @@ def register(sub) -> None:
         help="train EDINet / GG-CNN / GR-ConvNet on a grasp dataset",
         description="Adam with step decay (x0.5 at half the epochs, as the paper's 55 of 110), smooth-L1 losses "
                     "(paper eqs. 5-9) plus one on Q; seeded train/val/test split (image- or object-wise), "
-                    "augmentation on train only. Writes RUN/last.pt, RUN/best.pt, RUN/log.csv; "
-                    "--resume continues from RUN/last.pt.",
+                    "augmentation on train only. Recipe (issue 14): a budget of --samples presentations (default "
+                    "100 k), angle/width losses with the grasp regions carrying half (--loss-mask balanced), the "
+                    "width map in units of the hand's 80 mm opening (--width-unit), best.pt chosen on the "
+                    "validation width-aware accuracy (--select). The old recipe: --epochs N --loss-mask all "
+                    "--width-unit half_size --select acc. Writes RUN/last.pt, RUN/best.pt, RUN/log.csv, "
+                    "RUN/curve.json, RUN/curve.png; running the same command again continues from RUN/last.pt.",
     )
     p.add_argument("--data", required=True, help="dataset folder (Jacquard or Cornell format)")
     p.add_argument("--out", required=True, metavar="RUN", help="run folder to write")
@@ -23,7 +27,12 @@ def register(sub) -> None:
     p.add_argument("--heads", default="linear", choices=["linear", "bounded"],
                    help="output heads: linear (as published, default) or bounded (sigmoid Q/width, tanh cos/sin)")
     p.add_argument("--size", type=int, default=224, help="network input size, px (default 224)")
-    p.add_argument("--epochs", type=int, default=20, help="epochs (default 20; the paper trains 110 on a GPU)")
+    budget = p.add_mutually_exclusive_group()
+    budget.add_argument("--samples", type=int, default=None,
+                        help="training presentations (augmented samples seen); the epochs follow from the training "
+                             "fold's size (default 100000 for every model)")
+    budget.add_argument("--epochs", type=int, default=None,
+                        help="epochs instead of a sample budget (the paper trains 110 on a GPU)")
     p.add_argument("--batch-size", type=int, default=8)
     p.add_argument("--lr", type=float, default=1e-3, help="Adam learning rate (default 1e-3, the paper's)")
     p.add_argument("--lr-step", type=int, default=None, help="halve the lr every N epochs (default epochs/2)")
@@ -36,14 +45,25 @@ def register(sub) -> None:
     p.add_argument("--object-map", default=None, help="Cornell only: file of '<image number> <object id>' "
                    "lines, for object-wise splits")
     p.add_argument("--width-scale", type=float, default=None, help="opening width (network px) mapped to 1.0 "
-                   "in the width map (default size/2)")
+                   "in the width map (overrides --width-unit)")
+    p.add_argument("--width-unit", default="auto", choices=["auto", "max_opening", "half_size"],
+                   help="what 1.0 in the width map is: the hand's 80 mm maximum opening at the labels' median "
+                        "depth (max_opening; needs the camera files of a simgrasp dataset), size/2 px (half_size, "
+                        "the old unit), or auto: max_opening where the dataset has cameras (default)")
+    p.add_argument("--select", default="width_acc", choices=["width_acc", "width_err", "acc"],
+                   help="how best.pt is chosen on the validation fold: width-aware accuracy at Jaccard 0.25 "
+                        "(default), mean relative width error, or the paper's Jaccard accuracy alone (old)")
     p.add_argument("--q-loss", default="smooth_l1", choices=["smooth_l1", "bce"])
-    p.add_argument("--loss-mask", default="all", choices=["all", "region"],
-                   help="pixels of the angle/width losses: all (default, as GG-CNN/GR-ConvNet) or grasp regions")
+    p.add_argument("--loss-mask", default="balanced", choices=["balanced", "all", "region"],
+                   help="pixels of the angle/width losses: balanced (default: grasp regions and background carry "
+                        "half each), all (every pixel alike, as GG-CNN/GR-ConvNet) or the grasp regions only")
     p.add_argument("--no-augment", action="store_true", help="no augmentation of the training fold")
     p.add_argument("--workers", type=int, default=0, help="DataLoader workers (default 0)")
     p.add_argument("--threads", type=int, default=2, help="torch threads (default 2)")
-    p.add_argument("--resume", action="store_true", help="continue the run in --out from its last.pt")
+    again = p.add_mutually_exclusive_group()
+    again.add_argument("--resume", action="store_true",
+                       help="require a run in --out to continue (default: continue one if there is one)")
+    again.add_argument("--fresh", action="store_true", help="refuse an --out that already holds a run")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
@@ -52,7 +72,7 @@ def _command_line(args: argparse.Namespace) -> str:
     """The full command with every option spelled out (defaults included), for the checkpoint's provenance."""
     parts = ["simgrasp", "train"]
     for k, v in vars(args).items():
-        if k in ("func", "command") or v is None or v is False:
+        if k in ("func", "command", "resume", "fresh") or v is None or v is False:
             continue
         parts.append(f"--{k.replace('_', '-')}")
         if v is not True:
@@ -70,13 +90,14 @@ def run(args: argparse.Namespace) -> int:
         raise SimgraspError(f"--fractions must be three numbers like 0.8,0.1,0.1, got {args.fractions!r}") from None
     cfg = TrainConfig(data=args.data, out=args.out, model=args.model, input_mode=args.input, variant=args.variant,
                       heads=args.heads, size=args.size, epochs=args.epochs, batch_size=args.batch_size, lr=args.lr,
-                      lr_step=args.lr_step, seed=args.seed, split=args.split, fractions=fractions,
+                      samples=args.samples, lr_step=args.lr_step, seed=args.seed, split=args.split, fractions=fractions,
                       augment=not args.no_augment, q_loss=args.q_loss, loss_mask=args.loss_mask, depth=args.depth,
-                      object_map=args.object_map, width_scale=args.width_scale, workers=args.workers,
-                      threads=args.threads)
+                      object_map=args.object_map, width_scale=args.width_scale, width_unit=args.width_unit,
+                      select=args.select, workers=args.workers, threads=args.threads)
     command = _command_line(args)
-    res = train(cfg, resume=args.resume, progress=not args.quiet, command=command)
-    print(f"{res.out}: {res.epochs_done} epochs, best val accuracy@0.25 {100 * res.best_val_acc:.1f}% "
-          f"(best.pt); score the held-out test fold with: simgrasp eval --data {args.data} "
+    res = train(cfg, resume=True if args.resume else False if args.fresh else None, progress=not args.quiet,
+                command=command)
+    print(f"{res.out}: {res.epochs_done} epochs, best.pt chosen on {args.select} (its val accuracy@0.25 "
+          f"{100 * res.best_val_acc:.1f}%); score the held-out test fold with: simgrasp eval --data {args.data} "
           f"--checkpoint {res.out / 'best.pt'}")
     return 0

@@ -36,7 +36,7 @@ from simgrasp.data.preprocess import PreprocessConfig
 from simgrasp.errors import SimgraspError
 from simgrasp.grasp.decode import decode
 from simgrasp.grasp.grasp import Grasp
-from simgrasp.grasp.metric import THRESHOLDS, max_iou
+from simgrasp.grasp.metric import THRESHOLDS, WIDTH_TOL, max_iou, max_iou_width, width_error
 from simgrasp.nets.losses import grasp_loss
 
 SPLIT_LABEL = {"image": "IW", "object": "OW"}
@@ -73,6 +73,17 @@ class EvalResult:
     n_unlabelled: int = 0  # images of the fold without a labelled grasp: no rectangle can match there, not scored
     nearest: list[tuple[float, float]] = field(default_factory=list)  # per image: (px to the nearest label
     # centre, deg between the top grasp and that label), to tell a wrong place from a wrong angle
+    accuracy_width: dict[float, float] = field(default_factory=dict)  # width-aware accuracy per threshold
+    best_iou_width: list[float] = field(default_factory=list)  # per image: best Jaccard among width-matched labels
+    width_err: list[float] = field(default_factory=list)  # per image: |w_pred - w_label| / w_label (metric.width_error)
+    width_tol: float = WIDTH_TOL
+
+    @property
+    def mean_width_err(self) -> float:
+        """Mean relative width error of the top grasps (NaN entries, images without a label, skipped)."""
+        v = np.asarray(self.width_err, float)
+        v = v[np.isfinite(v)]
+        return float(v.mean()) if len(v) else float("nan")
 
     def failure_modes(self, threshold: float = 0.25, near_px: float = 5.0, angle_deg: float = 30.0) -> dict:
         """How the images that miss at ``threshold`` miss: counts of wrong angle on a labelled spot
@@ -93,6 +104,8 @@ class EvalResult:
     def to_dict(self) -> dict:
         d = asdict(self)
         d["accuracy"] = {f"{k:.2f}": v for k, v in self.accuracy.items()}
+        d["accuracy_width"] = {f"{k:.2f}": v for k, v in self.accuracy_width.items()}
+        d["mean_width_err"] = self.mean_width_err
         return d
 
 
@@ -112,7 +125,7 @@ def evaluate_net(net: nn.Module, dataset: GraspDataset, decode_kw: dict | None =
     was_training = net.training
     net.eval()
     loader = DataLoader(dataset, batch_size=batch_size, shuffle=False)
-    best, losses, weights, unlabelled, nearest = [], [], [], 0, []
+    best, best_w, werr, losses, weights, unlabelled, nearest = [], [], [], [], [], 0, []
     with torch.inference_mode():
         for batch in loader:
             out = net(batch["x"])
@@ -128,15 +141,20 @@ def evaluate_net(net: nn.Module, dataset: GraspDataset, decode_kw: dict | None =
                     continue
                 g = top_grasp(maps, b, cfg.width_scale, decode_kw)
                 best.append(max_iou(g, rects, angle_deg))
+                best_w.append(max_iou_width(g, rects, angle_deg, WIDTH_TOL))
+                werr.append(width_error(g, rects, angle_deg))
                 nearest.append(_nearest_label(g, rects))
     net.train(was_training)
     iou = np.asarray(best)
     if len(iou) == 0:
         raise SimgraspError("no image of this fold has a labelled grasp: nothing to score")
     acc = {float(t): float(np.mean(iou > t)) for t in thresholds}
+    iou_w = np.asarray(best_w)
+    acc_w = {float(t): float(np.mean(iou_w > t)) for t in thresholds}
     loss = float(np.average(losses, weights=weights)) if with_loss else None
     return EvalResult(accuracy=acc, n_images=len(iou), loss=loss, best_iou=[float(v) for v in iou],
-                      n_unlabelled=unlabelled, nearest=nearest)
+                      n_unlabelled=unlabelled, nearest=nearest, accuracy_width=acc_w,
+                      best_iou_width=[float(v) for v in iou_w], width_err=[float(v) for v in werr])
 
 
 def _nearest_label(g: Grasp, rects: np.ndarray) -> tuple[float, float]:
@@ -170,12 +188,20 @@ def evaluate_checkpoint(data: str, checkpoint: str, split: str | None = None, fo
     if threads:
         torch.set_num_threads(int(threads))
     ck = load_checkpoint(checkpoint)
-    reader, folds = held_out_folds(data, checkpoint, ck, fold, split)
-    sp = ck.provenance["split"]
     cfg = PreprocessConfig.from_dict(ck.preprocess)
-    ds = GraspDataset(reader, folds[fold], cfg, augment=False)
     det = Detector.from_checkpoint(ck, channels_last=False)
     decode_kw = dict(ck.decode)
+    if fold == "all":
+        reader = foreign_reader(data, checkpoint, ck)
+        ds = GraspDataset(reader, None, cfg, augment=False)
+        decode_kw["jaw_length"] = None if jaw == "ratio" else label_jaw_length(ds)
+        res = evaluate_net(det.net, ds, decode_kw, batch_size=batch_size)
+        res.decode = decode_kw
+        res.split, res.fold, res.model, res.dataset = "all", "all", ck.model.to_dict(), str(data)
+        return res
+    reader, folds = held_out_folds(data, checkpoint, ck, fold, split)
+    sp = ck.provenance["split"]
+    ds = GraspDataset(reader, folds[fold], cfg, augment=False)
     if jaw == "ratio":
         decode_kw["jaw_length"] = None
     elif "jaw_length" not in decode_kw:
@@ -184,6 +210,30 @@ def evaluate_checkpoint(data: str, checkpoint: str, split: str | None = None, fo
     res.decode = decode_kw
     res.split, res.fold, res.model, res.dataset = sp["mode"], fold, ck.model.to_dict(), str(data)
     return res
+
+
+def foreign_reader(data: str, checkpoint: str, ck):
+    """The reader of a whole dataset folder for ``fold="all"``, refused when the checkpoint was trained on it.
+
+    "Trained on it" is the same folder, or a simgrasp dataset with the same
+    generator seed, config and size as the one in the checkpoint's provenance
+    (a copy or a regeneration of it).  The depth is the dataset's own default
+    (:func:`simgrasp.nets.train.default_depth`), not the checkpoint's, since a
+    foreign format may not have that option.
+    """
+    from pathlib import Path
+
+    from simgrasp.nets.train import _dataset_manifest, default_depth, open_dataset
+
+    prov = ck.provenance or {}
+    root = Path(data)
+    same_path = prov.get("dataset") is not None and root.resolve() == Path(prov["dataset"]).resolve()
+    mine, theirs = _dataset_manifest(root), prov.get("dataset_manifest")
+    same_data = bool(mine and theirs) and all(mine.get(k) == theirs.get(k) for k in ("seed", "config", "n_scenes"))
+    if same_path or same_data:
+        raise SimgraspError(f"{checkpoint} was trained on {data}: --fold all scores a dataset it was not trained on "
+                            f"(score its held-out images with --fold test)")
+    return open_dataset(data, default_depth(data), None)
 
 
 def held_out_folds(data: str, checkpoint: str, ck, fold: str = "test", split: str | None = None):
@@ -229,6 +279,8 @@ def format_table3(res: EvalResult) -> str:
     ths = sorted(res.accuracy)
     label = model_label(res.model) if res.model else "model"
     split = SPLIT_LABEL.get(res.split or "", res.split or "?")
+    if res.fold == "all":
+        split = "all"
     lines = [
         f"{label} on {res.dataset}: {res.fold} fold, {split} split, {res.n_images} images"
         + (f" ({res.n_unlabelled} without a labelled grasp not scored)" if res.n_unlabelled else "")
@@ -238,4 +290,8 @@ def format_table3(res: EvalResult) -> str:
         " " * 35 + "".join(f"{t:>8.2f}" for t in ths),
         f"{label:<24}{split + ' (%)':<11}" + "".join(f"{100 * res.accuracy[t]:>8.1f}" for t in ths),
     ]
+    if res.accuracy_width:
+        lines.append(f"{'  width within ' + f'{100 * res.width_tol:.0f}%':<24}{split + ' (%)':<11}"
+                     + "".join(f"{100 * res.accuracy_width[t]:>8.1f}" for t in ths))
+        lines.append(f"mean |w_pred - w_label| / w_label of the top grasp: {100 * res.mean_width_err:.1f}%")
     return "\n".join(lines)

@@ -14,6 +14,13 @@ pixels (the paper's leading minus sign is a typo: the loss is minimised); eq.
   object is); at 64 px (24 images) region masking reached 75% test accuracy
   in 12 epochs where "all" needed 20 for 88%.  The published choice stays
   the default until a real dataset settles it.
+- ``mask="balanced"``: every pixel, but the grasp-region pixels and the
+  background each carry half of the loss (mean over region pixels + mean
+  over the rest).  With "all" the labelled regions are well under 1 % of the
+  pixels of a simgrasp scene, so width on the grasp regions -- the only
+  width decoding ever reads -- was under 1 % of the loss and the width head
+  learnt nothing (issue 14); "region" fixes that but drops the background
+  targets that also teach where the object is.  "balanced" keeps both.
 
 The paper lists no loss for the quality map, which the network must also
 learn: smooth-L1 over all pixels as in GR-ConvNet (``q_loss="smooth_l1"``), or
@@ -25,7 +32,7 @@ import torch
 import torch.nn.functional as F
 
 Q_LOSSES = ("smooth_l1", "bce")
-MASKS = ("region", "all")
+MASKS = ("region", "all", "balanced")
 
 
 def grasp_loss(pred: dict[str, torch.Tensor], target: dict[str, torch.Tensor], q_loss: str = "smooth_l1",
@@ -41,6 +48,11 @@ def grasp_loss(pred: dict[str, torch.Tensor], target: dict[str, torch.Tensor], q
         p, t = pred[k], target[k].to(pred[k].dtype)
         if mask == "all":
             parts[k] = F.smooth_l1_loss(p, t)
+        elif mask == "balanced":
+            per_px = F.smooth_l1_loss(p, t, reduction="none")
+            rest = ~region
+            bg = per_px[rest].mean() if bool(rest.any()) else p.sum() * 0.0
+            parts[k] = 0.5 * (per_px[region].mean() if n else p.sum() * 0.0) + 0.5 * bg
         elif n:
             parts[k] = F.smooth_l1_loss(p[region], t[region])
         else:  # no grasp in the batch: nothing to learn about angles and widths

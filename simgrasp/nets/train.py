@@ -1,5 +1,16 @@
 """Training of the grasp networks (paper 4.3-4.4).
 
+The recipe (issue 14): a sample budget (``samples`` presentations, default
+:data:`DEFAULT_SAMPLES`, from which the epochs follow) unless ``epochs`` is
+given; the angle and width losses weighted so that the grasp regions carry
+half of them (``loss_mask="balanced"``, :mod:`simgrasp.nets.losses`); the
+width map in units of the hand's 80 mm maximum opening
+(:mod:`simgrasp.nets.width_unit`); ``best.pt`` chosen on the validation
+width-aware accuracy (``select``), not the Jaccard accuracy alone.  The old
+recipe is ``--epochs N --loss-mask all --width-unit half_size --select acc``,
+and a config read back without these keys (a run begun before them) takes
+those old values (:data:`LEGACY`).
+
 Adam at ``lr`` (1e-3), the learning rate halved every ``lr_step`` epochs
 (default: half the epochs, as the paper's 55 of 110), the smooth-L1 loss of
 eqs. 5-9 plus one on Q (:mod:`simgrasp.nets.losses`).  A seeded split
@@ -15,14 +26,20 @@ same CPU and thread count), whatever the number of loader workers, and a
 resumed run continues exactly as an uninterrupted one would.
 
 Run folder: ``last.pt`` (weights + optimizer/scheduler state, written
-atomically after every epoch), ``best.pt`` (best validation accuracy),
-``log.csv`` (one row per epoch) and ``config.json``.
+atomically after every epoch), ``best.pt`` (best validation score),
+``log.csv`` (one row per epoch), ``curve.json`` and ``curve.png`` (the
+training curve, :mod:`simgrasp.nets.curve`) and ``config.json``.  Running the
+same command again resumes from ``last.pt`` (an interruption loses at most
+the epoch in progress).
 """
 from __future__ import annotations
 
 import csv
 import inspect
 import json
+import math
+import os
+import platform
 import subprocess
 import sys
 import time
@@ -38,8 +55,18 @@ from simgrasp.nets.checkpoint import Checkpoint, load_checkpoint, save_checkpoin
 from simgrasp.nets.losses import MASKS, Q_LOSSES, grasp_loss
 from simgrasp.nets.registry import ModelConfig, build_model
 
-LOG_FIELDS = ["epoch", "lr", "train_loss", "train_q", "train_cos", "train_sin", "train_width", "val_loss",
-              "val_acc", "best", "seconds"]
+LOG_FIELDS = ["epoch", "samples_seen", "lr", "train_loss", "train_q", "train_cos", "train_sin", "train_width",
+              "val_loss", "val_acc", "val_acc_width", "val_width_err", "best", "seconds", "cpu_seconds"]
+_INT_FIELDS = ("epoch", "best", "samples_seen")
+
+#: Presentations (training samples seen, augmented) of a run when neither --samples nor --epochs is given.
+#: GR-ConvNet's published recipe sees about 400 k; 100 k is what the 2 CPU cores allow per model in a day.
+DEFAULT_SAMPLES = {"edinet": 100_000, "ggcnn": 100_000, "grconvnet": 100_000}
+#: How best.pt is chosen: width-aware accuracy at 0.25 (ties: lower width error), mean relative width
+#: error (ties: higher width-aware accuracy), or the paper's Jaccard accuracy (ties: lower val loss).
+SELECT = ("width_acc", "width_err", "acc")
+#: Values of keys a config written before they existed had in effect (the old recipe).
+LEGACY = {"width_unit": "half_size", "select": "acc", "samples": None}
 
 
 @dataclass
@@ -53,7 +80,8 @@ class TrainConfig:
     variant: str | None = None
     heads: str = "linear"  # linear (published GG-CNN / GR-ConvNet) | bounded (sigmoid/tanh)
     size: int = 224
-    epochs: int = 20
+    epochs: int | None = None  # None -> from the sample budget
+    samples: int | None = None  # presentations; None -> DEFAULT_SAMPLES[model] (when epochs is None too)
     batch_size: int = 8
     lr: float = 1e-3
     lr_step: int | None = None  # None -> max(epochs // 2, 1)
@@ -63,10 +91,12 @@ class TrainConfig:
     fractions: tuple[float, float, float] = (0.8, 0.1, 0.1)
     augment: bool = True
     q_loss: str = "smooth_l1"
-    loss_mask: str = "all"  # pixels of the angle/width losses: all | region (see simgrasp.nets.losses)
+    loss_mask: str = "balanced"  # pixels of the angle/width losses: balanced | region | all (simgrasp.nets.losses)
     depth: str | None = None  # reader's depth: Jacquard perfect|stereo, Cornell auto|tiff|pcd; None: its default
     object_map: str | None = None  # Cornell only: image -> object file for object-wise splits
-    width_scale: float | None = None  # None -> size / 2 (PreprocessConfig's default)
+    width_scale: float | None = None  # px mapped to 1.0; None -> from width_unit
+    width_unit: str = "auto"  # auto | max_opening | half_size (simgrasp.nets.width_unit)
+    select: str = "width_acc"  # how best.pt is chosen (SELECT)
     region_frac: float | None = None  # None -> the paper's 1/4
     workers: int = 0
     threads: int | None = None  # torch threads; None leaves torch's setting
@@ -74,10 +104,18 @@ class TrainConfig:
 
     def __post_init__(self) -> None:
         self.fractions = tuple(float(f) for f in self.fractions)
-        if self.epochs < 1 or self.batch_size < 1 or self.lr <= 0:
+        if (self.epochs is not None and self.epochs < 1) or self.batch_size < 1 or self.lr <= 0:
             raise SimgraspError("--epochs and --batch-size must be >= 1 and --lr > 0")
-        if self.lr_step is None:
+        if self.samples is not None and self.samples < 1:
+            raise SimgraspError(f"--samples must be >= 1, got {self.samples}")
+        if self.epochs is not None and self.lr_step is None:
             self.lr_step = max(self.epochs // 2, 1)
+        if self.select not in SELECT:
+            raise SimgraspError(f"select must be one of {SELECT}, got {self.select!r}")
+        from simgrasp.nets.width_unit import WIDTH_UNITS
+
+        if self.width_unit not in WIDTH_UNITS:
+            raise SimgraspError(f"width_unit must be one of {WIDTH_UNITS}, got {self.width_unit!r}")
         if self.q_loss not in Q_LOSSES:
             raise SimgraspError(f"q_loss must be one of {Q_LOSSES}, got {self.q_loss!r}")
         if self.loss_mask not in MASKS:
@@ -93,7 +131,14 @@ class TrainConfig:
     @classmethod
     def from_dict(cls, d: dict) -> "TrainConfig":
         known = {f.name for f in fields(cls)}
-        return cls(**{k: v for k, v in d.items() if k in known})
+        return cls(**{**LEGACY, **{k: v for k, v in d.items() if k in known}})
+
+    def budget_epochs(self, n_train: int) -> int:
+        """The epochs of this run: ``epochs`` when given, else the sample budget over ``n_train`` images."""
+        if self.epochs is not None:
+            return int(self.epochs)
+        budget = self.samples if self.samples is not None else DEFAULT_SAMPLES.get(self.model, 100_000)
+        return max(1, math.ceil(budget / max(n_train, 1)))
 
 
 def default_depth(data: str) -> str | None:
@@ -169,16 +214,42 @@ def _epoch_generator(seed: int, epoch: int) -> torch.Generator:
     return torch.Generator().manual_seed(int(np.random.SeedSequence([seed, epoch]).generate_state(1)[0]))
 
 
+def _machine() -> dict:
+    """Where the run trained, for the model card's training cost."""
+    return {"node": platform.node(), "machine": platform.machine(), "processor": platform.processor() or None,
+            "cpus": os.cpu_count(), "torch_threads": torch.get_num_threads(), "device": "cpu",
+            "python": platform.python_version()}
+
+
+def _score(select: str, val) -> tuple[float, float]:
+    """(primary, secondary) validation score of ``select``, both larger-is-better."""
+    werr = val.mean_width_err
+    werr = -werr if math.isfinite(werr) else -math.inf
+    if select == "width_acc":
+        return val.accuracy_width[0.25], werr
+    if select == "width_err":
+        return werr, val.accuracy_width[0.25]
+    return val.accuracy[0.25], -val.loss
+
+
 @dataclass
 class TrainResult:
     out: Path
     epochs_done: int
-    best_val_acc: float
+    best_val_acc: float  # the paper's accuracy at 0.25 of the selected epoch
     log: list[dict]
+    best_score: tuple[float, float] | None = None  # the selection score of best.pt (see ``select``)
 
 
-def train(cfg: TrainConfig, resume: bool = False, progress: bool = True, command: str | None = None) -> TrainResult:
-    """Train (or resume) a run into ``cfg.out``; returns the run folder and its log."""
+def train(cfg: TrainConfig, resume: bool | None = None, progress: bool = True,
+          command: str | None = None) -> TrainResult:
+    """Train (or resume) a run into ``cfg.out``; returns the run folder and its log.
+
+    ``resume``: None (the default) continues the run in ``cfg.out`` when it
+    holds one and starts one otherwise, so re-running an interrupted command
+    picks up where it stopped; True requires a run to continue; False refuses
+    a folder that holds one.
+    """
     from simgrasp.data.dataset import GraspDataset
     from simgrasp.data.preprocess import PreprocessConfig
     from simgrasp.nets.evaluate import evaluate_net, label_jaw_length
@@ -189,50 +260,72 @@ def train(cfg: TrainConfig, resume: bool = False, progress: bool = True, command
         cfg.depth = default_depth(cfg.data)
     out = Path(cfg.out)
     last = out / "last.pt"
+    auto = resume is None
+    if auto:
+        resume = last.exists()
     if last.exists() and not resume:
-        raise SimgraspError(f"{out} already holds a run (last.pt); pass --resume to continue it or choose another --out")
+        raise SimgraspError(f"{out} already holds a run (last.pt); re-run without --fresh to continue it or "
+                            f"choose another --out")
     if resume and not last.exists():
         raise SimgraspError(f"--resume: no {last} to resume from")
 
     model_cfg = ModelConfig(name=cfg.model, input_mode=cfg.input_mode, variant=cfg.variant, heads=cfg.heads)
     reader = open_dataset(cfg.data, cfg.depth, cfg.object_map)
     folds = dataset_split(reader, cfg.split, cfg.fractions, cfg.seed)
-    pre_kw = {"mode": cfg.input_mode, "output_size": cfg.size, "width_scale": cfg.width_scale}
+    pre_kw = {"mode": cfg.input_mode, "output_size": cfg.size}
     if cfg.region_frac is not None:
         pre_kw["region_frac"] = cfg.region_frac
-    pre = PreprocessConfig(**pre_kw)
+    ck = load_checkpoint(last) if resume else None
+    if ck is not None:  # the unit the run began with, whatever the code's default is now
+        width_scale, width_rec = float(ck.preprocess["width_scale"]), dict(ck.target.get("width_unit_record", {}))
+    else:
+        from simgrasp.nets.width_unit import resolve_width_scale
+
+        width_scale, width_rec = resolve_width_scale(cfg.width_unit, cfg.width_scale, reader, pre_kw)
+    pre = PreprocessConfig(**pre_kw, width_scale=width_scale)
     train_ds = GraspDataset(reader, folds["train"], pre, augment=cfg.augment, seed=cfg.seed)
     val_ds = GraspDataset(reader, folds["val"], pre, augment=False)
 
     torch.manual_seed(cfg.seed)
     net = build_model(model_cfg)
     opt = torch.optim.Adam(net.parameters(), lr=cfg.lr)
+    epochs = cfg.budget_epochs(len(train_ds))
+    if ck is not None:  # the lr schedule stays the one fixed when the run started
+        cfg.lr_step = TrainConfig.from_dict(ck.provenance.get("train_config", {})).lr_step
+    if cfg.lr_step is None:  # a sample budget: halve at half the epochs, as with --epochs
+        cfg.lr_step = max(epochs // 2, 1)
     sched = torch.optim.lr_scheduler.StepLR(opt, step_size=cfg.lr_step, gamma=cfg.lr_gamma)
-    start, best_acc, best_loss, log, wall = 0, -1.0, float("inf"), [], 0.0
+    start, best_acc, log, wall, cpu = 0, -1.0, [], 0.0, 0.0
+    best_score: tuple[float, float] = (-math.inf, -math.inf)
     command = command or " ".join(sys.argv)
     resumed_with: list[str] = []
-    if resume:
-        ck = load_checkpoint(last)
+    if ck is not None:
         prev = TrainConfig.from_dict(ck.provenance.get("train_config", {}))
         mine, theirs = cfg.to_dict(), prev.to_dict()
-        # epochs may grow; the lr schedule stays the one fixed when the run started
-        free = ("epochs", "lr_step", "out", "workers", "threads", "data")
+        # the budget may grow; the lr schedule stays the one fixed when the run started
+        free = ("epochs", "samples", "lr_step", "out", "workers", "threads", "data")
         diff = [k for k in mine if k not in free and mine[k] != theirs.get(k)]
         if diff:
-            raise SimgraspError(f"--resume: settings differ from the run in {out}: {', '.join(diff)}")
-        cfg.lr_step = prev.lr_step
+            raise SimgraspError(f"resuming {out}: settings differ from the run there: {', '.join(diff)} "
+                                f"(choose another --out for a new run)")
         net.load_state_dict(ck.state_dict)
         tr = ck.training or {}
         opt.load_state_dict(tr["optimizer"])
         sched.load_state_dict(tr["scheduler"])
-        start, best_acc, best_loss = int(tr["epoch"]), float(tr["best_acc"]), float(tr["best_loss"])
+        start, best_acc = int(tr["epoch"]), float(tr["best_acc"])
+        # a run begun before selection scores were stored selected on accuracy, then lower val loss
+        best_score = tuple(tr["best_score"]) if "best_score" in tr else (best_acc, -float(tr["best_loss"]))
         wall = float(ck.provenance.get("wall_seconds", 0.0))
+        cpu = float(ck.provenance.get("cpu_seconds", 0.0))
         resumed_with = list(ck.provenance.get("resumed_with", [])) + [command]
         command = ck.provenance.get("command", command)  # the command that started the run
         log = _read_log(out / "log.csv")[:start]
-        if start >= cfg.epochs:
-            raise SimgraspError(f"--resume: {out} has already trained {start} of {cfg.epochs} epochs "
-                                f"(raise --epochs to train longer)")
+        if start >= epochs and auto:  # re-running a finished command: nothing left to do
+            return TrainResult(out=out, epochs_done=start, best_val_acc=best_acc, log=log, best_score=best_score)
+        if start >= epochs:
+            raise SimgraspError(f"--resume: {out} has already trained {start} of {epochs} epochs "
+                                f"(raise --epochs or --samples to train longer)")
+
     out.mkdir(parents=True, exist_ok=True)
     (out / "config.json").write_text(json.dumps(cfg.to_dict(), indent=2))
 
@@ -250,21 +343,23 @@ def train(cfg: TrainConfig, resume: bool = False, progress: bool = True, command
         "seed": cfg.seed,
         "git_commit": _git_commit(),
         "torch": str(torch.__version__),
+        "machine": _machine(),
+        "planned_epochs": epochs,
     }
     base = dict(model=model_cfg, input_size=cfg.size, preprocess=pre.to_dict(),
                 target={"region_frac": pre.region_frac, "width_scale": pre.width_scale, "q_loss": cfg.q_loss,
-                        "loss_mask": cfg.loss_mask},
+                        "loss_mask": cfg.loss_mask, "width_unit_record": width_rec},
                 decode={**_decode_defaults(), "jaw_length": label_jaw_length(train_ds)})
 
     bar = None
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=cfg.epochs * len(range(0, len(train_ds), cfg.batch_size)), initial=start *
+        bar = tqdm(total=epochs * len(range(0, len(train_ds), cfg.batch_size)), initial=start *
                    len(range(0, len(train_ds), cfg.batch_size)), unit="batch", desc=f"train {cfg.model}", dynamic_ncols=True)
     try:
-        for epoch in range(start, cfg.epochs):
-            t0 = time.perf_counter()
+        for epoch in range(start, epochs):
+            t0, c0 = time.perf_counter(), time.process_time()
             train_ds.set_epoch(epoch)
             loader = DataLoader(train_ds, batch_size=cfg.batch_size, shuffle=True, num_workers=cfg.workers,
                                 generator=_epoch_generator(cfg.seed, epoch))
@@ -289,33 +384,51 @@ def train(cfg: TrainConfig, resume: bool = False, progress: bool = True, command
             val = evaluate_net(net, val_ds, base["decode"], batch_size=cfg.batch_size, with_loss=True,
                                q_loss=cfg.q_loss, loss_mask=cfg.loss_mask)
             acc = val.accuracy[0.25]
-            improved = acc > best_acc or (acc == best_acc and val.loss < best_loss)
+            score = _score(cfg.select, val)
+            improved = score > best_score
             if improved:
-                best_acc, best_loss = acc, val.loss
+                best_score, best_acc = score, acc
             wall += time.perf_counter() - t0
-            row = {"epoch": epoch + 1, "lr": lr, "train_loss": sums["loss"] / n, "train_q": sums["q"] / n,
+            cpu += time.process_time() - c0
+            row = {"epoch": epoch + 1, "samples_seen": (epoch + 1) * len(train_ds), "lr": lr,
+                   "train_loss": sums["loss"] / n, "train_q": sums["q"] / n,
                    "train_cos": sums["cos"] / n, "train_sin": sums["sin"] / n, "train_width": sums["width"] / n,
-                   "val_loss": val.loss, "val_acc": acc, "best": int(improved),
-                   "seconds": time.perf_counter() - t0}
+                   "val_loss": val.loss, "val_acc": acc, "val_acc_width": val.accuracy_width[0.25],
+                   "val_width_err": val.mean_width_err, "best": int(improved),
+                   "seconds": time.perf_counter() - t0, "cpu_seconds": time.process_time() - c0}
             log.append(row)
-            provenance.update(epochs=epoch + 1, wall_seconds=wall,
-                              metrics={"val_acc_0.25": acc, "val_loss": val.loss, "best_val_acc_0.25": best_acc,
-                                       "train_loss": row["train_loss"]})
+            provenance.update(epochs=epoch + 1, wall_seconds=wall, cpu_seconds=cpu,
+                              samples_seen=row["samples_seen"], curve=[dict(r) for r in log],
+                              metrics={"val_acc_0.25": acc, "val_acc_width_0.25": row["val_acc_width"],
+                                       "val_width_err": row["val_width_err"], "val_loss": val.loss,
+                                       "best_val_acc_0.25": best_acc, "select": cfg.select,
+                                       "best_score": list(best_score), "train_loss": row["train_loss"]})
             if improved:
                 save_checkpoint(out / "best.pt", Checkpoint(state_dict=net.state_dict(), provenance=dict(provenance),
                                                             **base))
             training = {"optimizer": opt.state_dict(), "scheduler": sched.state_dict(), "epoch": epoch + 1,
-                        "best_acc": best_acc, "best_loss": best_loss}
+                        "best_acc": best_acc, "best_loss": 0.0, "best_score": list(best_score)}
             _write_log(out / "log.csv", log)
+            _write_curve(out, log, cfg, command)
             save_checkpoint(last, Checkpoint(state_dict=net.state_dict(), provenance=dict(provenance),
                                              training=training, **base))
             if bar is not None:
-                bar.write(f"epoch {epoch + 1}/{cfg.epochs}: train loss {row['train_loss']:.4f}, "
-                          f"val loss {val.loss:.4f}, val acc@0.25 {100 * acc:.1f}%" + (" *" if improved else ""))
+                bar.write(f"epoch {epoch + 1}/{epochs}: train loss {row['train_loss']:.4f}, "
+                          f"val loss {val.loss:.4f}, val acc@0.25 {100 * acc:.1f}%, width-aware "
+                          f"{100 * row['val_acc_width']:.1f}%, width error {100 * row['val_width_err']:.1f}%"
+                          + (" *" if improved else ""))
     finally:
         if bar is not None:
             bar.close()
-    return TrainResult(out=out, epochs_done=len(log), best_val_acc=best_acc, log=log)
+    return TrainResult(out=out, epochs_done=len(log), best_val_acc=best_acc, log=log, best_score=best_score)
+
+
+def _write_curve(out: Path, log: list[dict], cfg: TrainConfig, command: str) -> None:
+    from simgrasp.nets.curve import plot_curve, write_curve_json
+
+    write_curve_json(out / "curve.json", log, {"command": command, "select": cfg.select, "model": cfg.model,
+                                               "input_mode": cfg.input_mode})
+    plot_curve(out / "curve.png", log, title=f"{cfg.model} {cfg.input_mode}: {Path(cfg.out).name}")
 
 
 def _write_log(path: Path, rows: list[dict]) -> None:
@@ -333,4 +446,6 @@ def _read_log(path: Path) -> list[dict]:
         return []
     with open(path, newline="") as f:
         rows = list(csv.DictReader(f))
-    return [{k: (float(v) if k not in ("epoch", "best") else int(v)) for k, v in r.items()} for r in rows]
+    # a log written before a column existed reads it as empty: None
+    return [{k: (None if v in ("", None) else int(v) if k in _INT_FIELDS else float(v)) for k, v in r.items()}
+            for r in rows]
