@@ -55,10 +55,14 @@ def perceive(cell: Any, sensor: Any = None, seed: int = 0, calib_seed: int | Non
     return obs if sensor is None else sensor.observe(obs, seed, calib_seed)
 
 
-def plan(policy: Any, obs: Observation, cell: Any, sensor: Any = None) -> list:
+def plan(policy: Any, obs: Observation, cell: Any, sensor: Any = None, history: list | None = None) -> list:
     """``policy.plan(obs, cell)``; a policy that reads the ground truth instead of the image (the
-    oracle) has its grasps moved by the sensor's calibration error, as an image policy's are."""
-    grasps = policy.plan(obs, cell)
+    oracle) has its grasps moved by the sensor's calibration error, as an image policy's are.
+    ``history`` (the episode's attempt records) reaches only a policy that ``uses_history``."""
+    if history is not None and getattr(policy, "uses_history", False):
+        grasps = policy.plan(obs, cell, history=history)
+    else:
+        grasps = policy.plan(obs, cell)
     if sensor is not None and grasps and getattr(policy, "reads_ground_truth", False):
         from simgrasp.policies.image import MIN_TCP_HEIGHT
 

@@ -89,7 +89,8 @@ def _episode(spec: TrialSpec, ctx: WorkerContext | None = None) -> dict:
             end = "max_attempts"
             break
         k = len(log)
-        rec = attempt(ctx, cell, None, derive_seed(spec.seed, "attempt", k), f"{spec.id}-a{k:02d}", calib_seed=spec.seed)
+        rec = attempt(ctx, cell, None, derive_seed(spec.seed, "attempt", k), f"{spec.id}-a{k:02d}", calib_seed=spec.seed,
+                      history=log)
         if rec.get("no_grasp"):
             end = "no_grasp"
             break

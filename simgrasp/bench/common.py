@@ -100,11 +100,25 @@ def context(params: dict) -> WorkerContext:
     ctx = _CONTEXTS.get(key)
     if ctx is None:
         policy = build_policy(PolicySpec.from_dict(params["policy"]), mu=params["mu"], width=params["width"])
+        if params.get("suppress_failed"):
+            policy = with_suppression(policy)
         objects = {o.name: o for o in load_objects(params["objects"])}
         if len(_CONTEXTS) > 8:  # a mu sweep makes one per mu; never let them pile up
             _CONTEXTS.clear()
         ctx = _CONTEXTS[key] = WorkerContext(key, params, policy, objects)
     return ctx
+
+
+def with_suppression(policy: Any) -> Any:
+    """``policy`` leaving out the image regions of failed grasps (``--suppress-failed``); image policies only."""
+    from simgrasp.policies.image import DetectorPolicy
+    from simgrasp.policies.suppress import SuppressConfig
+
+    if not isinstance(policy, DetectorPolicy):
+        raise SimgraspError(f"--suppress-failed needs an image policy (a network or a detector plug-in), "
+                            f"not {getattr(policy, 'name', type(policy).__name__)}")
+    policy.suppress = SuppressConfig()
+    return policy
 
 
 def guarded(meta: dict, fn, *args) -> dict:
@@ -156,7 +170,7 @@ def policy_error(exc: BaseException, target: str | None) -> dict:
 
 
 def attempt(ctx: WorkerContext, cell: Any, target: str | None, seed: int, pic_id: str,
-            calib_seed: int | None = None) -> dict:
+            calib_seed: int | None = None, history: list[dict] | None = None) -> dict:
     """Observe through the run's sensor model, plan, execute the first reachable grasp; one JSON-ready record.
 
     Of the policy's grasps (best first) the first of ``ctx.max_candidates`` that the cell can
@@ -170,6 +184,8 @@ def attempt(ctx: WorkerContext, cell: Any, target: str | None, seed: int, pic_id
     the object the jaws squeeze hardest at the end of closing.  ``seed`` seeds
     the depth noise; ``calib_seed`` (default ``seed``) the calibration error,
     which a clutter episode keeps for all its attempts (one cell, one calibration).
+    ``history``: the episode's earlier attempt records, for a policy that uses them
+    (:mod:`simgrasp.policies.suppress`); the protocol passes them and nothing more.
     """
     from simgrasp.observation import perceive, plan
 
@@ -177,7 +193,7 @@ def attempt(ctx: WorkerContext, cell: Any, target: str | None, seed: int, pic_id
     obs = perceive(cell, sensor, seed, calib_seed)
     t0 = time.perf_counter()
     try:
-        grasps = plan(ctx.policy, obs, cell, sensor)
+        grasps = plan(ctx.policy, obs, cell, sensor, history=history)
     except SimgraspError:
         raise
     except (Exception, SystemExit, KeyboardInterrupt) as exc:  # noqa: BLE001 - the policy's failure, not the run's

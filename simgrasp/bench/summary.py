@@ -10,6 +10,7 @@ from collections import defaultdict
 from typing import Iterable
 
 from simgrasp.bench.runner import ERROR_STATUSES
+from simgrasp.bench.width_stats import run_width_correlation
 
 #: Outcome flags counted for every grasp attempt (``no_grasp``: the policy found none).
 FLAGS = ("success", "collision", "table_contact", "drop", "damage", "ik_failure", "sim_error", "no_grasp",
@@ -112,6 +113,7 @@ def summarize_single(records: list[dict], config: dict) -> dict:
         "total": count(records),
         "per_object": group(records, "object"),
         "per_category": group(records, "category"),
+        "width_correlation": run_width_correlation(records, config),
         "errors": error_summary(records),
     }
 
@@ -167,6 +169,7 @@ def summarize_clutter(records: list[dict], config: dict) -> dict:
         "mu": config["mu"],
         "total": tot,
         "attempts": count(attempts),
+        "width_correlation": run_width_correlation(attempts, config, object_key="object_measured"),
         "episodes": rows,
         "errors": error_summary(records),
     }

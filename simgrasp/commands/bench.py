@@ -82,6 +82,10 @@ def register(subparsers) -> None:
     p.add_argument("--mu", default="0.4", help="closing ratio w_c = mu * w_o, in (0, 1] (default 0.4)")
     p.add_argument("--episodes", type=int, default=None, help="episodes (default 20)")
     p.add_argument("--n-objects", type=int, default=None, help="objects per pile (default 15)")
+    p.add_argument("--suppress-failed", action="store_true",
+                   help="image policies leave out the image region (20 mm around it) of the grasps that failed "
+                        "since the last success, instead of repeating them (simgrasp.policies.suppress; off by "
+                        "default)")
     p = sub.add_parser("mu-sweep", help="w_c = mu * w_o for several mu (paper 7.1)")
     _common(p, "grasps per mu (default 100)")
     p.add_argument("--mu", default="0.1,0.2,0.3,0.4,0.5", help="comma-separated mu values in (0, 1]")
@@ -224,6 +228,15 @@ def build(args: argparse.Namespace) -> tuple[dict, dict, Path, list[str], dict]:
                    max_consecutive_failures=clutter.MAX_CONSECUTIVE_FAILURES, attempts_factor=clutter.ATTEMPTS_FACTOR)
         cmd += ["--mu", f"{mus[0]:g}", "--episodes", str(run["episodes"]), "--n-objects", str(n_obj)]
         tag = f"mu{mus[0]:g}-seed{args.seed}-n{run['episodes']}x{n_obj}"
+        if args.suppress_failed and policy.kind == "oracle":
+            from simgrasp.errors import SimgraspError
+
+            raise SimgraspError("--suppress-failed leaves out image regions: it needs an image policy (a network "
+                                "or a detector plug-in), not the oracle")
+        if args.suppress_failed:  # only when on: the configs of runs without it stay as they were
+            run["suppress_failed"] = True
+            cmd += ["--suppress-failed"]
+            tag += "-suppress"
     if sensor.slug:
         tag += f"-{sensor.slug}"
     out = Path(args.out) if args.out else simgrasp.ROOT / "runs" / f"{proto}-{policy.slug}-{set_slug}-{width}-{tag}"
@@ -233,6 +246,8 @@ def build(args: argparse.Namespace) -> tuple[dict, dict, Path, list[str], dict]:
            "sensor": sensor.to_dict(), "max_candidates": max_candidates,
            "pictures_dir": None if args.no_pictures else str(out / "pictures"),
            "picture_rate_success": PICTURE_RATE_SUCCESS, "picture_rate_failure": PICTURE_RATE_FAILURE}
+    if run.get("suppress_failed"):
+        ctx["suppress_failed"] = True
     return run, ctx, out, cmd, identity
 
 

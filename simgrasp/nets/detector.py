@@ -118,10 +118,25 @@ class Detector:
         return gs if prep is None else [prep.grasp_to_source(g) for g in gs]
 
     def __call__(self, rgb: np.ndarray | None, depth: np.ndarray | None, K: np.ndarray | None = None,
-                 n: int = 1) -> list[Grasp]:
-        """Up to ``n`` grasps (best first) in the pixels of the given images."""
+                 n: int = 1, suppress=None) -> list[Grasp]:
+        """Up to ``n`` grasps (best first) in the pixels of the given images.
+
+        ``suppress``: discs ``(x, y, radius)`` in source pixels where Q is set to
+        its minimum before decoding (:mod:`simgrasp.policies.suppress`: the
+        regions of failed grasps), so the best grasp outside them comes up.
+        """
         prep = self.prepare(rgb, depth)
-        return self.grasps(self.maps(prep.x), prep, n)
+        maps = self.maps(prep.x)
+        if suppress:
+            from simgrasp.policies.suppress import suppress_map
+
+            scale = float(np.sqrt(abs(np.linalg.det(prep.affine[:2, :2]))))
+            centres = prep.to_net(np.array([[x, y] for x, y, _ in suppress], float))
+            regions = [(float(cx), float(cy), r * scale) for (cx, cy), (_, _, r) in zip(centres, suppress)]
+            maps = dict(maps)
+            maps["q"] = maps["q"].copy()
+            maps["q"][0, 0] = suppress_map(maps["q"][0, 0], regions)
+        return self.grasps(maps, prep, n)
 
     def timed(self, rgb, depth, n: int = 1) -> tuple[list[Grasp], dict[str, float]]:
         """The same call, with the seconds spent in each stage."""

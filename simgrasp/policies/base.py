@@ -75,7 +75,15 @@ class Policy(ABC):
     def propose(self, obs: Any, cell: Any) -> list[WorldGrasp]:
         """World grasps with the policy's own widths, best first."""
 
-    def plan(self, obs: Any, cell: Any) -> list[WorldGrasp]:
-        """:meth:`propose`, sorted by quality, with the protocol's width rule applied."""
-        grasps = sorted(self.propose(obs, cell), key=lambda g: -float(g.quality))
+    #: True for a policy whose :meth:`propose` takes the attempt ``history`` (simgrasp.policies.suppress).
+    uses_history: bool = False
+
+    def plan(self, obs: Any, cell: Any, history: list[dict] | None = None) -> list[WorldGrasp]:
+        """:meth:`propose`, sorted by quality, with the protocol's width rule applied.
+
+        ``history``: the attempt records of the episode so far, passed on to a
+        policy that :attr:`uses_history`; the others never see it.
+        """
+        proposed = self.propose(obs, cell, history=history) if self.uses_history else self.propose(obs, cell)
+        grasps = sorted(proposed, key=lambda g: -float(g.quality))
         return [apply_width(g, self.width, self.mu) for g in grasps]

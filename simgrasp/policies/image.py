@@ -61,22 +61,43 @@ def checked_grasps(grasps: Any, name: str) -> list[Grasp]:
 
 
 class DetectorPolicy(Policy):
-    """Wraps an image-space detector; ``name`` names it in reports."""
+    """Wraps an image-space detector; ``name`` names it in reports.
 
-    def __init__(self, detect: Detect, name: str, mu: float = 0.4, width: str = "adaptive") -> None:
+    ``suppress``: a :class:`~simgrasp.policies.suppress.SuppressConfig` to leave
+    out the image regions of the episode's failed grasps (off by default).
+    """
+
+    def __init__(self, detect: Detect, name: str, mu: float = 0.4, width: str = "adaptive",
+                 suppress: Any = None) -> None:
         from simgrasp.plugin import as_detector
 
         super().__init__(mu=mu, width=width)
         self.detect = as_detector(detect)
         self.name = name
+        self.suppress = suppress
 
-    def propose(self, obs: Any, cell: Any = None) -> list[WorldGrasp]:
+    @property
+    def uses_history(self) -> bool:
+        return self.suppress is not None
+
+    def propose(self, obs: Any, cell: Any = None, history: Sequence[dict] | None = None) -> list[WorldGrasp]:
         from simgrasp.grasp.world import to_world
         from simgrasp.plugin import DetectorCamera
 
         workspace = getattr(obs, "workspace", None) or getattr(cell, "workspace", None)
         camera = DetectorCamera.build(obs.camera, workspace)
-        grasps = checked_grasps(self.detect(obs.rgb, obs.depth, camera), self.name)
+        failed = []
+        if self.suppress is not None:
+            from simgrasp.policies.suppress import failed_points
+
+            failed = failed_points(history, self.suppress)
+        if failed and getattr(self.detect, "accepts_suppress", False):
+            from simgrasp.policies.suppress import image_regions
+
+            regions = image_regions(failed, obs.camera, obs.depth, self.suppress.radius_m)
+            grasps = checked_grasps(self.detect(obs.rgb, obs.depth, camera, suppress=regions), self.name)
+        else:
+            grasps = checked_grasps(self.detect(obs.rgb, obs.depth, camera), self.name)
         out = []
         for g in grasps:
             if not all(np.isfinite([g.x, g.y, g.angle, g.width_open])):
@@ -89,6 +110,10 @@ class DetectorPolicy(Policy):
             if table_z is not None and wg.position[2] < table_z + MIN_TCP_HEIGHT:
                 wg.position = np.array([wg.position[0], wg.position[1], table_z + MIN_TCP_HEIGHT])
             out.append(wg)
+        if failed:
+            from simgrasp.policies.suppress import outside_world
+
+            out = outside_world(out, failed, self.suppress.radius_m)
         return out
 
 
@@ -110,7 +135,8 @@ def network_detector(checkpoint: str, n: int = 5) -> Detect:
 
     det = Detector.from_checkpoint(checkpoint)
 
-    def detect(rgb: np.ndarray, depth: np.ndarray, camera: Any) -> list[Grasp]:
-        return list(det(rgb, depth, K=np.array(camera.K), n=n))
+    def detect(rgb: np.ndarray, depth: np.ndarray, camera: Any, suppress=None) -> list[Grasp]:
+        return list(det(rgb, depth, K=np.array(camera.K), n=n, suppress=suppress))
 
+    detect.accepts_suppress = True  # Q is suppressed inside the network's maps (simgrasp.policies.suppress)
     return detect
