@@ -58,9 +58,42 @@ def dataset_command(manifest: dict | None) -> str:
             f"--seed {manifest['seed']} --workers 2 --candidates {manifest['config']['candidates_per_scene']}")
 
 
-def _row(label: str, res, note: str = "") -> str:
-    acc = "".join(f" {100 * res.accuracy[t]:.1f} |" for t in THRESHOLDS)
-    return f"| {label}{note} | {SPLIT_LABEL[res.split]} | {res.n_images} |{acc}"
+def _row(label: str, res, note: str = "", width: bool = False) -> str:
+    acc = res.accuracy_width if width else res.accuracy
+    cells = "".join(f" {100 * acc[t]:.1f} |" for t in THRESHOLDS)
+    return f"| {label}{note} | {SPLIT_LABEL[res.split]} | {res.n_images} |{cells}"
+
+
+def _epochs(prov: dict):
+    """The epochs a run was to train: stored since the sample budget (issue 14), else its --epochs."""
+    return prov.get("planned_epochs") or prov.get("train_config", {}).get("epochs")
+
+
+def training_cost(prov: dict) -> str:
+    """CPU hours and wall time of a checkpoint's training up to it, and the machine (from its provenance)."""
+    m = prov.get("machine") or {}
+    where = (f"{m.get('node', '?')}, {m.get('machine', '?')}, {m.get('cpus', '?')} CPUs, "
+             f"{m.get('torch_threads', '?')} torch threads, {m.get('device', 'cpu')}") if m else "this CPU (not recorded)"
+    cpu = prov.get("cpu_seconds")
+    seen = prov.get("samples_seen")
+    return (f"{cpu / 3600:.2f} CPU h, " if cpu is not None else "") + \
+        f"{prov.get('wall_seconds', 0) / 3600:.2f} h wall up to the selected epoch" + \
+        (f", {seen:,} presentations" if seen else "") + f", on {where}"
+
+
+def write_curve(path: Path, ck) -> Path | None:
+    """The training curve of a checkpoint beside the model card (models/curves/NAME.png and .json), or None
+    for a checkpoint from before curves were stored in the provenance."""
+    from simgrasp.nets.curve import plot_curve, write_curve_json
+
+    curve = (ck.provenance or {}).get("curve")
+    if not curve:
+        return None
+    out = ROOT / "models" / "curves"
+    out.mkdir(exist_ok=True)
+    write_curve_json(out / f"{path.stem}.json", curve, {"checkpoint": path.name,
+                                                        "command": ck.provenance.get("command")})
+    return plot_curve(out / f"{path.stem}.png", curve, title=f"{path.name}: {ck.provenance.get('command', '')[:90]}")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -124,13 +157,23 @@ def main(argv: list[str] | None = None) -> int:
            f"| model | split | test images |{th}", sep]
     for e in scored:
         out.append(_row(e["label"], e["res"], "" if e["shipped"] else " (not shipped)"))
+    width_rows = [e for e in scored if e["res"].accuracy_width]
     for label, c in cards.items():
         if c["ck"] is None:
             out.append(f"| {label} | - | - |" + " not trained yet |" + " |" * (len(THRESHOLDS) - 1))
         elif "iw" not in c:
             out.append(f"| {label} | IW | - | not trained (CPU time): `simgrasp train --data data/sim_v1 {c['flags']} "
-                       f"--split image --epochs {c['ck'].provenance['train_config']['epochs']} --seed 0 "
+                       f"--split image --epochs {_epochs(c['ck'].provenance)} --seed 0 "
                        f"--out runs/train/{c['path'].stem}_iw` |" + " |" * (len(THRESHOLDS) - 1))
+    out += ["", "### Width-aware accuracy: the same test with the opening within 25% of the matched label's", "",
+            "With one jaw size the Jaccard index hardly sees the opening (a grasp from about 1/4x to 4x the "
+            "label's opening can pass 0.25), so this table also asks |w_pred - w_label| <= 0.25 w_label "
+            "for the label that passes angle and Jaccard; the last column is the mean relative width error "
+            "of the top grasp against its best-matching label.", "",
+            f"| model | split | test images |{th} mean width error (%) |", sep + "---|"]
+    for e in width_rows:
+        out.append(_row(e["label"], e["res"], "" if e["shipped"] else " (not shipped)", width=True)
+                   + f" {100 * e['res'].mean_width_err:.1f} |")
     out += ["", "### The same, scored with jaw = width / 2 (the GG-CNN / GR-ConvNet convention)", "",
             "Twice as long as any of our labels, so even a perfect grasp has a Jaccard index of 0.5 and the "
             "higher thresholds fall off:", "", f"| model | split | test images |{th}", sep]
@@ -202,7 +245,7 @@ def main(argv: list[str] | None = None) -> int:
             f"- The test folds are small (about {scored[0]['res'].n_images if scored else '?'} images), the dataset "
             f"is {n_samples} scenes "
             "and the models were trained on a 2-core CPU for "
-            + ", ".join(f"{c['ck'].provenance['train_config']['epochs']} epochs ({label})" for label, c in cards.items()
+            + ", ".join(f"{_epochs(c['ck'].provenance)} epochs ({label})" for label, c in cards.items()
                         if c["ck"] is not None)
             + " (the paper: Cornell/Jacquard, 110 epochs on a GPU).",
             "- Labels are sparse: each scene has 32 sampled candidates, of which the physics keeps the ones that "
@@ -218,6 +261,8 @@ def main(argv: list[str] | None = None) -> int:
          "file": str(e["path"].relative_to(ROOT)) if e["shipped"] else str(e["path"]),
          "images": e["res"].n_images, "accuracy": {f"{t:.2f}": e["res"].accuracy[t] for t in THRESHOLDS},
          "accuracy_jaw_ratio": {f"{t:.2f}": e["ratio"].accuracy[t] for t in THRESHOLDS},
+         "accuracy_width": {f"{t:.2f}": e["res"].accuracy_width[t] for t in THRESHOLDS},
+         "mean_width_err": e["res"].mean_width_err,
          "sgt_success_rate": e["sgt"].success_rate, "sgt_scenes": e["sgt"].n_scenes} for e in scored]}
     (ROOT / "experiments" / "rectangle_accuracy.json").write_text(json.dumps(summary, indent=1) + "\n")
 
@@ -248,9 +293,9 @@ def main(argv: list[str] | None = None) -> int:
             f"- training: `{prov.get('command')}`" + (f" (resumed with `{prov['resumed_with'][-1]}`)"
                                                     if prov.get("resumed_with") else ""),
             f"- seed {prov.get('seed')}, split {prov['split']['mode']}-wise {prov['split']['fractions']}, "
-            f"best validation epoch {prov.get('epochs')} of {prov['train_config']['epochs']}, "
-            f"{prov.get('wall_seconds', 0) / 60:.1f} min of training up to it on this CPU, "
-            f"commit `{str(prov.get('git_commit'))[:12]}`",
+            f"best validation epoch {prov.get('epochs')} of {_epochs(prov)} (chosen on "
+            f"{prov['train_config'].get('select', 'acc')}), commit `{str(prov.get('git_commit'))[:12]}`",
+            f"- training cost: {training_cost(prov)}",
             f"- then: `cp {prov.get('train_config', {}).get('out', 'RUN')}/best.pt models/{path.name}` "
             "(the best validation epoch)",
             f"- architecture: {ck.model.to_dict()}, input {ck.input_size} px, {lat.params:,} parameters, "
@@ -260,12 +305,17 @@ def main(argv: list[str] | None = None) -> int:
             (f"- image-wise twin `models/iw/{path.name}` ({iw.n_images} images): "
              + ", ".join(f"{100 * iw.accuracy[t]:.1f}% at {t:.2f}" for t in THRESHOLDS)) if iw is not None else
             f"- image-wise: not trained yet (`simgrasp train ... {flags} --split image --out runs/train/{path.stem}_iw`)",
+            f"- width-aware accuracy (opening within 25% of the label's): "
+            + ", ".join(f"{100 * res.accuracy_width[t]:.1f}% at {t:.2f}" for t in THRESHOLDS)
+            + f"; mean relative width error of the top grasp {100 * res.mean_width_err:.1f}%",
             f"- simulated grasp trials of the top grasp on the same test scenes: {100 * c['sgt'].success_rate:.1f}% "
             f"of {c['sgt'].n_scenes} lift their object",
             f"- latency of the whole pipeline (640x480 frame -> grasp), 2 threads: median {lat.median_ms:.1f} ms, "
             f"p90 {lat.p90_ms:.1f} ms",
-            "",
         ]
+        curve = write_curve(path, ck)
+        mc += [f"- training curve: ![{label}](curves/{curve.name}) (`models/curves/{curve.stem}.json`)"
+               if curve is not None else "- training curve: not recorded (trained before curves were stored)", ""]
     (ROOT / "models" / "README.md").write_text("\n".join(mc))
     print((ROOT / "experiments" / "rectangle_accuracy.md").read_text())
     return 0
