@@ -9,7 +9,10 @@ dict of plain Python values and tensors, read back with
 - ``input_size``: the side of the square network input, px;
 - ``preprocess``: the ``PreprocessConfig`` dict (input mode, size, crop,
   depth normalisation, ``width_scale``) -- inference must use exactly this;
-- ``target``: the target-map config used in training (grasp-region share etc.);
+- ``target``: the target-map config used in training (grasp-region share,
+  loss mask, ``width_unit_record``: how ``preprocess.width_scale`` was chosen,
+  :mod:`simgrasp.nets.width_unit`); decoding reads the scale from ``preprocess``
+  alone, so a checkpoint without the record decodes as it always did;
 - ``decode``: keyword arguments of :func:`simgrasp.grasp.decode.decode`
   (smoothing sigma, peak distance and threshold, mu) used in evaluation, so
   that evaluation and the benchmark decode alike;

@@ -16,8 +16,8 @@ Adam at ``lr`` (1e-3), the learning rate halved every ``lr_step`` epochs
 eqs. 5-9 plus one on Q (:mod:`simgrasp.nets.losses`).  A seeded split
 (:func:`simgrasp.data.splits.split_indices`, image- or object-wise) gives
 train / val / test folds: augmentation on train only, validation each epoch
-without augmentation (loss and rectangle-metric accuracy, which picks
-``best.pt``), the test fold never touched (``simgrasp eval`` scores it).
+without augmentation (loss, rectangle-metric and width-aware accuracy,
+width error; ``select`` says which picks ``best.pt``), the test fold never touched (``simgrasp eval`` scores it).
 
 Reproducible: the weights are initialised from ``seed``, each epoch's
 shuffling from ``(seed, epoch)`` and each sample's augmentation from
