@@ -68,8 +68,9 @@ def test_sample_budget_curve_selection_and_stored_width_unit(tmp_path):
     res = train(cfg, progress=False)
     assert res.epochs_done == math.ceil(30 / 12)  # 12 training images: 3 epochs cover the 30 presentations
     ck = load_checkpoint(tmp_path / "r" / "best.pt")
-    scale = MAX_WIDTH * FX / 0.70 * SIZE / H  # the fixture's labels sit on objects 3-6 cm above a 0.70 m table
-    assert 1.02 * scale < ck.preprocess["width_scale"] < 1.1 * scale
+    # the labels sit on objects 3-6 cm tall on a 0.70 m table: the nearest of them set the unit
+    scale = MAX_WIDTH * FX / 0.70 * SIZE / H
+    assert 1.05 * scale < ck.preprocess["width_scale"] < 1.12 * scale
     assert ck.target["width_unit_record"]["width_unit"] == "max_opening"
     assert Detector.from_checkpoint(tmp_path / "r" / "best.pt").cfg.width_scale == ck.preprocess["width_scale"]
     assert ck.provenance["train_config"]["select"] == "width_acc" and ck.target["loss_mask"] == "balanced"

@@ -5,18 +5,20 @@ W_max (section 4.3, "grasp width").  simgrasp's width map is in network
 pixels (decoding multiplies by ``width_scale``, stored with the model), so
 "W_max maps to 1" means ``width_scale`` = the pixel length of the Franka
 Hand's 80 mm opening (:data:`simgrasp.gripper.MAX_WIDTH`) in the network
-input, at the depth the labelled grasps are typically made at: the median
-depth at the label centres of the first samples, with the samples' own
-camera focal length and the crop-and-resize factor of preprocessing.
+input at the nearest depth the labelled grasps are made at (the
+:data:`REF_PERCENTILE` th percentile of the depth at the label centres of
+:data:`REF_SAMPLES` samples spread over the dataset), with the samples' own
+camera focal length and the crop-and-resize factor of preprocessing.  A
+pixel width stands for fewer millimetres nearer the camera: with the median
+label depth instead (0.67 m), a fifth of the labels of a 200-scene dataset of
+the current generator -- 80 mm openings on top of tall objects -- came out
+above 1.0 and were clipped, by up to 19 %; with the near depth (0.59 m) 0.15 %
+are, by up to 7 %, and 80 mm on the 0.70 m table maps to about 0.85.
 
 The old unit (``"half_size"``: ``output_size / 2`` = 112 px at 224 px, about
 270 mm on simgrasp's camera) squeezed every label into 0.14-0.30 (issue 14).
 It stays the unit of checkpoints that do not say otherwise, and of datasets
 without camera files (Cornell, Jacquard), for which no millimetre is known.
-A grasp on top of an object is nearer the camera than the median depth, so
-its 80 mm is a few pixels longer and its target clips at 1.0: at most the
-object's height over the camera distance (about 10 % for a 7 cm object at
-0.7 m).
 """
 from __future__ import annotations
 
@@ -28,6 +30,8 @@ from simgrasp.gripper import MAX_WIDTH
 WIDTH_UNITS = ("auto", "max_opening", "half_size")
 #: Samples read to find the typical grasp depth: enough for a stable median, cheap to load.
 REF_SAMPLES = 32
+#: Percentile of the label depths taken as the reference: the nearest grasps, not single outliers.
+REF_PERCENTILE = 2.0
 
 
 def max_opening_scale(reader, pre, n: int = REF_SAMPLES) -> dict | None:
@@ -53,7 +57,7 @@ def max_opening_scale(reader, pre, n: int = REF_SAMPLES) -> dict | None:
         return None
     H, W = reader.image_size(0)
     crop = float(pre.crop_size if pre.crop_size is not None else min(H, W))
-    fx, d = float(np.median(fxs)), float(np.median(depths))
+    fx, d = float(np.median(fxs)), float(np.percentile(depths, REF_PERCENTILE))
     px = MAX_WIDTH * fx / d * pre.output_size / crop
     return {"width_scale": round(px, 4), "ref_depth_m": round(d, 4), "fx": fx, "max_opening_m": MAX_WIDTH}
 
