@@ -17,7 +17,8 @@ eqs. 5-9 plus one on Q (:mod:`simgrasp.nets.losses`).  A seeded split
 (:func:`simgrasp.data.splits.split_indices`, image- or object-wise) gives
 train / val / test folds: augmentation on train only, validation each epoch
 without augmentation (loss, rectangle-metric and width-aware accuracy,
-width error; ``select`` says which picks ``best.pt``), the test fold never touched (``simgrasp eval`` scores it).
+width error; ``select`` says which picks ``best.pt``), the test fold never
+touched (``simgrasp eval`` scores it).
 
 Reproducible: the weights are initialised from ``seed``, each epoch's
 shuffling from ``(seed, epoch)`` and each sample's augmentation from
@@ -60,7 +61,8 @@ LOG_FIELDS = ["epoch", "samples_seen", "lr", "train_loss", "train_q", "train_cos
 _INT_FIELDS = ("epoch", "best", "samples_seen")
 
 #: Presentations (training samples seen, augmented) of a run when neither --samples nor --epochs is given.
-#: GR-ConvNet's published recipe sees about 400 k; 100 k is what the 2 CPU cores allow per model in a day.
+#: 100 k is issue 14's minimum (GR-ConvNet's published recipe sees about 400 k): for EDINet at 224 px about
+#: 1.7 h on 2 free CPU cores (16 samples/s: 11.5 k samples in 11.6 min for the shipped model, models/README.md).
 DEFAULT_SAMPLES = {"edinet": 100_000, "ggcnn": 100_000, "grconvnet": 100_000}
 #: How best.pt is chosen: width-aware accuracy at 0.25 (ties: lower width error), mean relative width
 #: error (ties: higher width-aware accuracy), or the paper's Jaccard accuracy (ties: lower val loss).
