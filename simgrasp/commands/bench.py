@@ -228,11 +228,11 @@ def build(args: argparse.Namespace) -> tuple[dict, dict, Path, list[str], dict]:
                    max_consecutive_failures=clutter.MAX_CONSECUTIVE_FAILURES, attempts_factor=clutter.ATTEMPTS_FACTOR)
         cmd += ["--mu", f"{mus[0]:g}", "--episodes", str(run["episodes"]), "--n-objects", str(n_obj)]
         tag = f"mu{mus[0]:g}-seed{args.seed}-n{run['episodes']}x{n_obj}"
-        if args.suppress_failed and policy.kind == "oracle":
+        if args.suppress_failed and policy.kind not in ("network", "user"):
             from simgrasp.errors import SimgraspError
 
             raise SimgraspError("--suppress-failed leaves out image regions: it needs an image policy (a network "
-                                "or a detector plug-in), not the oracle")
+                                f"or a detector plug-in), not {policy.name}")
         if args.suppress_failed:  # only when on: the configs of runs without it stay as they were
             run["suppress_failed"] = True
             cmd += ["--suppress-failed"]
