@@ -282,7 +282,9 @@ def format_table3(res: EvalResult) -> str:
     if res.fold == "all":
         split = "all"
     lines = [
-        f"{label} on {res.dataset}: {res.fold} fold, {split} split, {res.n_images} images"
+        f"{label} on {res.dataset}: "
+        + ("every image (--fold all, a dataset it was not trained on)" if res.fold == "all"
+           else f"{res.fold} fold, {split} split") + f", {res.n_images} images"
         + (f" ({res.n_unlabelled} without a labelled grasp not scored)" if res.n_unlabelled else "")
         + (f", jaw {res.decode['jaw_length']:.1f} px" if res.decode and res.decode.get("jaw_length")
            else ", jaw = width / 2"),
