@@ -24,7 +24,7 @@ CONFIGS = ROOT / "experiments" / "configs" / "bench.json"
 MAX_TRIALS_BYTES = 1 << 20
 #: Runs whose self-contained report.html (tables, plots, pictures, example films) is committed: the
 #: default run only, so that the results stay a few MB in git.
-HTML_RUNS = {"single-edinet"}
+HTML_RUNS = {"single-edinet", "single-edinet-ycb50"}
 
 
 def export(run: Path, dest: Path) -> None:

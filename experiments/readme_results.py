@@ -23,8 +23,9 @@ RESULTS = ROOT / "experiments" / "results"
 
 #: (row label, run name) of the benchmark table, in the order of the paper's sections.  The ceiling
 #: oracle is the benchmark's measured upper bound: every table prints it beside the policies.
-SINGLE = [("ceiling oracle (physics-verified)", "single-oracle"), ("geometric oracle", "single-geometric"),
-          ("EDINet-RGBD", "single-edinet"), ("EDINet-RGBD, perfect depth", "single-edinet-perfect"),
+SINGLE = [("ceiling oracle (physics-verified)", "single-oracle"),
+          ("ceiling oracle, another seed (`--seed 1`)", "single-oracle-seed1"), ("geometric oracle", "single-geometric"),
+          ("EDINet-RGBD", "single-edinet-ycb50"), ("EDINet-RGBD", "single-edinet"), ("EDINet-RGBD, perfect depth", "single-edinet-perfect"),
           ("EDINet-RGBD, fixed width", "single-edinet-fixed"),
           ("GG-CNN-D", "single-ggcnn"), ("GR-ConvNet-RGBD", "single-grconvnet"),
           ("ceiling oracle (physics-verified)", "single-oracle-household50"),
@@ -165,7 +166,7 @@ def block() -> str:
     return "\n".join(out)
 
 
-def quickstart(name: str = "single-edinet") -> str:
+def quickstart(name: str = "single-edinet-ycb50") -> str:
     """What the default run prints (its headline tables) and one of its grasp pictures, from the committed run."""
     import re
 
