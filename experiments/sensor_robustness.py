@@ -115,6 +115,8 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--trials", type=int, default=None, help="a quick check with N trials per run (not exported)")
+    ap.add_argument("--report-only", action="store_true",
+                    help="run nothing: tabulate the committed runs in experiments/results")
     ap.add_argument("--restart", action="store_true",
                     help="re-run runs whose folder was made by other code (the bench refuses to resume them)")
     a = ap.parse_args()
@@ -128,7 +130,7 @@ def main() -> int:
     os.chdir(ROOT)
     results = ROOT / "experiments" / "results"
     check = ROOT / "runs" / "experiments" / f"sensor-check-n{a.trials}" if a.trials else None
-    for name in names():
+    for name in [] if a.report_only else names():
         run = (check / name) if check else ROOT / "runs" / "experiments" / name
         argv = ["bench", *exps[name], "--workers", str(a.workers), "--out", str(run), "--no-progress"]
         if a.trials:
@@ -141,7 +143,7 @@ def main() -> int:
             return rc
         if not check:
             export(run, results / name)
-    if not check:
+    if not check and not a.report_only:
         write_index(results)
     folder_of = (lambda n: check / n) if check else (lambda n: results / n)
     doc = table(folder_of)
