@@ -142,10 +142,10 @@ def check_cell(out: Path, k: int) -> dict:
             obs = cell.observe()
             if rect is not None:  # a label, exactly as a detector would return it
                 g = rect_to_grasp(rect, mu=cfg.verify.mu)
-                wg = DetectorPolicy(lambda *_: [g], "check", mu=cfg.verify.mu).propose(obs, cell)[0]
+                wg = DetectorPolicy(lambda *_, g=g: [g], "check", mu=cfg.verify.mu).propose(obs, cell)[0]
             else:  # a rejected candidate: its pixel through the same conversion, its yaw and opening
                 g = Grasp(x=t["pixel"][0], y=t["pixel"][1], angle=0.0, width_open=1.0, width_close=1.0)
-                wg = DetectorPolicy(lambda *_: [g], "check", mu=cfg.verify.mu).propose(obs, cell)[0]
+                wg = DetectorPolicy(lambda *_, g=g: [g], "check", mu=cfg.verify.mu).propose(obs, cell)[0]
                 wg.yaw, wg.width_open = t["yaw"], t["width_open"]
             wg = apply_width(wg, "adaptive", cfg.verify.mu)
             o = cell.execute(wg, target=t["target"])

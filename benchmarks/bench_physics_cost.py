@@ -75,7 +75,7 @@ def main(argv: list[str] | None = None) -> int:
                        capture_output=True)
         try:
             new_runs, old_runs = [], []
-            for p in range(args.poses):  # alternate, one pose of every object at a time
+            for _ in range(args.poses):  # alternate, one pose of every object at a time
                 new_runs.append(_run(ROOT, 1))
                 old_runs.append(_run(old, 1))
         finally:

@@ -171,7 +171,7 @@ def main(argv: list[str] | None = None) -> int:
     ow = {e["label"]: e["res"] for e in scored if SPLIT_LABEL[e["res"].split] == "OW" and e["shipped"]}
     if "EDINet-RGBD" in ow:
         ed = 100 * ow["EDINet-RGBD"].accuracy[0.25]
-        out.append(f"- EDINet-RGBD: {ed:.1f}%, {'meets' if ed >= 95 else f'short of'} the 95% goal"
+        out.append(f"- EDINet-RGBD: {ed:.1f}%, {'meets' if ed >= 95 else 'short of'} the 95% goal"
                    + ("" if ed >= 95 else f" by {95 - ed:.1f} points") + ".")
         for base in ("GG-CNN-D (as published)", "GR-ConvNet-RGBD"):
             if base in ow:

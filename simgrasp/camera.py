@@ -37,7 +37,7 @@ class CameraModel:
     height: int
 
     @classmethod
-    def from_mujoco(cls, fovy_deg: float, width: int, height: int, pos: np.ndarray, xmat: np.ndarray) -> "CameraModel":
+    def from_mujoco(cls, fovy_deg: float, width: int, height: int, pos: np.ndarray, xmat: np.ndarray) -> CameraModel:
         """From a MuJoCo camera's ``fovy`` and its world pose (``cam_xpos``, ``cam_xmat``)."""
         T = np.eye(4)
         T[:3, :3] = np.asarray(xmat, dtype=float).reshape(3, 3) @ CV_FROM_MJ
@@ -93,5 +93,5 @@ class CameraModel:
         return {"K": self.K.tolist(), "T_world_cam": self.T_world_cam.tolist(), "width": self.width, "height": self.height}
 
     @classmethod
-    def from_dict(cls, d: dict) -> "CameraModel":
+    def from_dict(cls, d: dict) -> CameraModel:
         return cls(np.asarray(d["K"], float), np.asarray(d["T_world_cam"], float), int(d["width"]), int(d["height"]))

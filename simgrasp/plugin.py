@@ -24,8 +24,9 @@ instead (:func:`call_style`).
 from __future__ import annotations
 
 import inspect
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
@@ -62,7 +63,7 @@ class DetectorCamera:
         object.__setattr__(self, "workspace_bbox", tuple(int(v) for v in self.workspace_bbox))
 
     @classmethod
-    def build(cls, camera: CameraModel, workspace: Any) -> "DetectorCamera":
+    def build(cls, camera: CameraModel, workspace: Any) -> DetectorCamera:
         """From the camera the policy is told about and the cell's :class:`~simgrasp.scene.Workspace`
         (None, or one that knows only its ``table_z``, outside a cell: the workspace is the whole image;
         the table height NaN where unknown)."""

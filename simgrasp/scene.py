@@ -14,9 +14,9 @@ from __future__ import annotations
 import copy
 import hashlib
 from collections import OrderedDict
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 
@@ -31,7 +31,7 @@ HAND_BODIES = ("hand", "left_finger", "right_finger")
 PARK_ORIGIN = np.array([-1.0, -2.0, 1.0])
 PARK_SPACING = 0.3
 _CACHE_SIZE = 8
-_CACHE: "OrderedDict[str, tuple[object, tuple[str, ...]]]" = OrderedDict()
+_CACHE: OrderedDict[str, tuple[object, tuple[str, ...]]] = OrderedDict()
 
 
 @dataclass(frozen=True)

@@ -17,6 +17,7 @@ from simgrasp.objects.spec import ObjectSpec
 from simgrasp.observation import Observation
 from simgrasp.outcome import Outcome
 
+
 @dataclass
 class TrialResult:
     outcome: Outcome

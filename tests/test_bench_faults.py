@@ -339,12 +339,13 @@ def test_negative_seed_in_trial_and_dataset_is_one_line(capsys, tmp_path):
 
 
 def test_wrong_shape_checkpoint_is_refused_before_the_run_folder_exists(tmp_path, capsys):
+    from dataclasses import asdict
+
     import torch
 
     from simgrasp.data.preprocess import PreprocessConfig
     from simgrasp.nets.checkpoint import Checkpoint, save_checkpoint
     from simgrasp.nets.registry import ModelConfig, build_model
-    from dataclasses import asdict
 
     cfg = ModelConfig(name="edinet", input_mode="rgbd")
     sd = build_model(cfg).state_dict()

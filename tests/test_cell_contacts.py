@@ -11,10 +11,10 @@ import pytest
 import simgrasp  # noqa: F401
 from simgrasp.cell.contacts import LEFT, RIGHT, ROBOT, TABLE, ContactMonitor
 from simgrasp.grasp.grasp import WorldGrasp
-from simgrasp.objects.primitives import box
-from simgrasp.simulation import Cell
 from simgrasp.objects.material import DEFORMABLE, Material
+from simgrasp.objects.primitives import box
 from simgrasp.objects.spec import ObjectSpec, Part
+from simgrasp.simulation import Cell
 
 
 def soft_block() -> ObjectSpec:

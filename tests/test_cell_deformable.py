@@ -1,6 +1,5 @@
 """Deformable objects: a flex that settles, strain that follows the closing width, damage past yield,
 the same outcome from the arm cell and the dataset generator's floating hand."""
-from dataclasses import replace
 
 import numpy as np
 import pytest

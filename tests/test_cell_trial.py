@@ -7,9 +7,9 @@ import pytest
 import simgrasp  # noqa: F401
 from simgrasp import gripper
 from simgrasp.grasp.grasp import WorldGrasp
+from simgrasp.objects.material import Material
 from simgrasp.objects.primitives import box, cylinder
 from simgrasp.policies.oracle import OracleConfig, oracle_grasps
-from simgrasp.objects.material import Material
 from simgrasp.simulation import Cell, CellConfig
 from simgrasp.trial import run_trial
 

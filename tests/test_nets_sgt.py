@@ -1,6 +1,5 @@
 """Simulated grasp trials on rebuilt generated scenes: a labelled grasp lifts its object again, a grasp
 on the bare table meets nothing, and a checkpoint's top grasps are scored over its held-out fold."""
-import numpy as np
 import pytest
 
 from simgrasp.cli import main

@@ -14,8 +14,8 @@ from simgrasp.data.preprocess import PreprocessConfig
 from simgrasp.data.sample import Sample
 from simgrasp.data.writer import write_sample
 from simgrasp.errors import SimgraspError
-from simgrasp.grasp.rect import params_to_rects
 from simgrasp.grasp.metric import max_iou
+from simgrasp.grasp.rect import params_to_rects
 from simgrasp.nets.checkpoint import load_checkpoint
 from simgrasp.nets.detector import Detector
 from simgrasp.nets.evaluate import evaluate_checkpoint, evaluate_net

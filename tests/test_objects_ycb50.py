@@ -3,7 +3,6 @@ and cannot be used for training; the build's rule and the raw-scan quirks (skipp
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest

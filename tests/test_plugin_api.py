@@ -2,7 +2,6 @@
 the records.  Real simulated trials on the primitives, 1-3 trials each."""
 import dataclasses
 import json
-import sys
 import textwrap
 from pathlib import Path
 

@@ -83,7 +83,7 @@ def main(argv: list[str] | None = None) -> int:
         os_ = rows if name == "all" else by_obj[name]
         if not os_:
             continue
-        c = lambda f: sum(bool(getattr(o, f)) for o in os_)  # noqa: E731
+        c = lambda f, os_=os_: sum(bool(getattr(o, f)) for o in os_)  # noqa: E731
         lines.append(f"| {name} | {len(os_)} | {c('success')} | {c('collision')} | {c('table_contact')} | {c('drop')} | "
                      f"{c('damage')} | {c('ik_failure')} | {c('sim_error')} | "
                      f"{np.mean([o.peak_squeeze_force for o in os_]):.1f} | {np.mean([o.sim_time for o in os_]):.2f} |")

@@ -160,7 +160,7 @@ def _episode(spec: TrialSpec, ctx: WorkerContext | None = None) -> dict:
     }
 
 
-def run(run_cfg: dict, ctx_params: dict, out_dir: Path, opts: "RunOptions") -> dict:
+def run(run_cfg: dict, ctx_params: dict, out_dir: Path, opts: RunOptions) -> dict:
     from simgrasp.bench.protocol import execute
 
     return execute(run_cfg, specs(run_cfg, ctx_params), run_episode, out_dir, opts,

@@ -85,7 +85,7 @@ def choose(records: list[dict], limit: int = MAX_VIDEOS) -> list[Example]:
         by_kind[k] = _spread(pool, PER_KIND)
     out: list[Example] = []
     for rnd in range(PER_KIND):
-        for k, pool in by_kind.items():
+        for pool in by_kind.values():
             if rnd < len(pool) and len(out) < limit and pool[rnd].trial_id not in used:
                 out.append(pool[rnd])
                 used.add(pool[rnd].trial_id)

@@ -32,7 +32,7 @@ def specs(run: dict, ctx_params: dict) -> list[TrialSpec]:
     return out
 
 
-def run(run_cfg: dict, ctx_params: dict, out_dir: Path, opts: "RunOptions") -> dict:
+def run(run_cfg: dict, ctx_params: dict, out_dir: Path, opts: RunOptions) -> dict:
     from simgrasp.bench.protocol import execute
 
     return execute(run_cfg, specs(run_cfg, ctx_params), single.run_trial, out_dir, opts)

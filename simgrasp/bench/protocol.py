@@ -3,9 +3,9 @@ from __future__ import annotations
 
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
 
 from simgrasp.bench import runfolder
 from simgrasp.bench.runner import TrialSpec, read_results, run_trials

@@ -11,7 +11,8 @@ them out in spec order, as before.
 from __future__ import annotations
 
 import collections
-from typing import Any, Iterable
+from collections.abc import Iterable
+from typing import Any
 
 
 class GroupQueue:

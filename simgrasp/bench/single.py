@@ -68,7 +68,7 @@ def run_trial(spec: TrialSpec, ctx: WorkerContext | None = None) -> dict:
     return guarded(meta, trial)
 
 
-def run(run_cfg: dict, ctx_params: dict, out_dir: Path, opts: "RunOptions") -> dict:
+def run(run_cfg: dict, ctx_params: dict, out_dir: Path, opts: RunOptions) -> dict:
     from simgrasp.bench.protocol import execute
 
     return execute(run_cfg, specs(run_cfg, ctx_params), run_trial, out_dir, opts)

@@ -7,7 +7,7 @@ of workers; timings go to ``timing.json``.
 from __future__ import annotations
 
 from collections import defaultdict
-from typing import Iterable
+from collections.abc import Iterable
 
 from simgrasp.bench.runner import ERROR_STATUSES
 

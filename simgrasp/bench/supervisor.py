@@ -22,7 +22,8 @@ import multiprocessing as mp
 import multiprocessing.connection as mpc
 import signal
 import time
-from typing import Any, Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
+from typing import Any
 
 from simgrasp.bench.schedule import GroupQueue
 from simgrasp.errors import SimgraspError

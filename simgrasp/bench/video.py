@@ -241,7 +241,7 @@ class Film:
             self._frame()
 
     def _frame(self, force: bool = False) -> None:
-        m, d = self.cell.model, self.cell.data
+        d = self.cell.data
         while self._next_t <= d.time + 1e-9:
             self._next_t += 1.0 / FPS
         self._series.append((float(d.time), 1000.0 * self.cell.gripper_width(), squeeze_force(self.cell, self._cache)))

@@ -18,8 +18,8 @@ block is its normal force, what ``mj_contactForce`` returns.
 """
 from __future__ import annotations
 
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
-from typing import Iterable, Sequence
 
 import mujoco
 import numpy as np
@@ -72,7 +72,7 @@ class ContactTable:
         self._f6 = np.zeros(6)
         #: contact set -> its :class:`_Plan`; a plan depends on the contact set alone, and a grasp goes
         #: back and forth between a few sets (a face's contact points flicker), trial after trial
-        self.plans: dict[bytes, "_Plan"] = {}
+        self.plans: dict[bytes, _Plan] = {}
 
     def sides(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(kind, object index, body) of both sides of every active contact, each (ncon, 2)."""

@@ -28,7 +28,7 @@ class FlexNodes:
     size: np.ndarray  # (3,) extent of the grid
 
     @classmethod
-    def from_model(cls, model: mujoco.MjModel, data: mujoco.MjData, flex: int, body: int) -> "FlexNodes":
+    def from_model(cls, model: mujoco.MjModel, data: mujoco.MjData, flex: int, body: int) -> FlexNodes:
         """Read the grid of ``flex`` (owned by ``body``); ``data`` must be at rest (e.g. at qpos0, after mj_forward)."""
         adr, num = int(model.flex_nodeadr[flex]), int(model.flex_nodenum[flex])
         nodes = np.asarray(model.flex_nodebodyid[adr:adr + num], int)

@@ -147,13 +147,12 @@ def build(args: argparse.Namespace) -> tuple[dict, dict, Path, list[str], dict]:
     """
     import simgrasp
     from simgrasp.bench import clutter, mu_sweep, single
-    from simgrasp.bench.identity import run_identity
     from simgrasp.bench.common import PICTURE_RATE_FAILURE, PICTURE_RATE_SUCCESS, load_objects, safe_name
+    from simgrasp.bench.identity import run_identity
     from simgrasp.errors import SimgraspError
+    from simgrasp.limits import MAX_WORKERS, check_count, check_seed, check_timeout
     from simgrasp.policies.base import check_width_mode
     from simgrasp.policies.registry import resolve_policy
-
-    from simgrasp.limits import MAX_WORKERS, check_count, check_seed, check_timeout
 
     proto = args.protocol
     # Cheap checks first, in the order of the command line; the checkpoint (seconds to load) last.

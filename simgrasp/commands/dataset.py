@@ -55,7 +55,6 @@ def run(args: argparse.Namespace) -> int:
 
     from simgrasp.datagen.generate import GenerateConfig, generate
     from simgrasp.errors import SimgraspError
-
     from simgrasp.limits import MAX_WORKERS, check_count, check_seed
 
     check_seed(args.seed)  # before generate() writes its manifest

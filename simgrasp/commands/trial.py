@@ -46,14 +46,12 @@ def _has_display() -> bool:
 def run(args: argparse.Namespace) -> int:
     import numpy as np
 
+    from simgrasp.commands.sensorargs import sensor_from_args
     from simgrasp.errors import SimgraspError
     from simgrasp.limits import check_seed
-    from simgrasp.trial import make_policy
-
-    from simgrasp.commands.sensorargs import sensor_from_args
-
     from simgrasp.policies.registry import parse_policy_args
     from simgrasp.selection import check_max_candidates
+    from simgrasp.trial import make_policy
 
     check_seed(args.seed)
     max_candidates = check_max_candidates(args.max_candidates)
@@ -69,11 +67,10 @@ def run(args: argparse.Namespace) -> int:
 
     obj = find_object(args.object)
 
-    from simgrasp.sensors import make_cell
-    from simgrasp.trial import draw_grasp, run_trial
-
     from simgrasp.commands.bench import _grasp_force
+    from simgrasp.sensors import make_cell
     from simgrasp.simulation import CellConfig
+    from simgrasp.trial import draw_grasp, run_trial
 
     cell = make_cell([obj], sensor, CellConfig(grasp_force=_grasp_force(args.grasp_force)))
     viewer = None

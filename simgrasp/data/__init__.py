@@ -4,12 +4,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from simgrasp.errors import SimgraspError
-from simgrasp.data.sample import GraspReader, Sample
+from simgrasp.data.augment import AugmentConfig
+
 # (the function preprocess is not re-exported: it would shadow the module simgrasp.data.preprocess)
 from simgrasp.data.preprocess import PreprocessConfig, Preprocessed
-from simgrasp.data.augment import AugmentConfig
+from simgrasp.data.sample import GraspReader, Sample
 from simgrasp.data.splits import split_indices
+from simgrasp.errors import SimgraspError
 
 
 def open_reader(root: str | Path, fmt: str = "auto", **kwargs) -> GraspReader:

@@ -36,7 +36,7 @@ class AugmentConfig:
         return d
 
     @classmethod
-    def from_dict(cls, d: dict) -> "AugmentConfig":
+    def from_dict(cls, d: dict) -> AugmentConfig:
         d = dict(d)
         if "zoom" in d:
             d["zoom"] = tuple(d["zoom"])

@@ -31,8 +31,8 @@ from pathlib import Path
 
 import numpy as np
 
-from simgrasp.errors import SimgraspError
 from simgrasp.data.sample import GraspReader, Sample, png_size, read_depth_tiff, read_rgb
+from simgrasp.errors import SimgraspError
 
 _ID = re.compile(r"^pcd(\d+)cpos\.txt$")
 

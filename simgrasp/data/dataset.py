@@ -15,18 +15,18 @@ network pixels, never augmented, for the rectangle metric.
 """
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 import torch
 from torch.utils.data import Dataset
 
-from simgrasp.errors import SimgraspError
-from simgrasp.grasp.targets import grasp_targets
 from simgrasp.data.augment import AugmentConfig, random_affine
 from simgrasp.data.preprocess import PreprocessConfig, crop_affine, preprocess
 from simgrasp.data.sample import GraspReader
+from simgrasp.errors import SimgraspError
 from simgrasp.grasp.rect import transform_points
+from simgrasp.grasp.targets import grasp_targets
 
 
 class GraspDataset(Dataset):

@@ -21,9 +21,9 @@ from pathlib import Path
 import numpy as np
 
 from simgrasp.camera import CameraModel
+from simgrasp.data.sample import GraspReader, Sample, png_size, read_depth_tiff, read_rgb
 from simgrasp.errors import SimgraspError
 from simgrasp.grasp.rect import params_to_rects
-from simgrasp.data.sample import GraspReader, Sample, png_size, read_depth_tiff, read_rgb
 
 GRASPS_SUFFIX = "_grasps.txt"
 RGB_SUFFIX = "_RGB.png"

@@ -2,7 +2,7 @@
 object in one fold, so the test objects are never seen in training)."""
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 

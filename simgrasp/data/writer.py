@@ -13,11 +13,10 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from simgrasp.errors import SimgraspError
-from simgrasp.grasp.rect import as_rects, rects_to_params
 from simgrasp.data.jacquard import CAMERA_SUFFIX, DEPTH_SUFFIX, GRASPS_SUFFIX, RGB_SUFFIX
 from simgrasp.data.sample import Sample
-
+from simgrasp.errors import SimgraspError
+from simgrasp.grasp.rect import as_rects, rects_to_params
 
 #: Lossless Deflate (zlib) for float32 depth TIFFs: a perfect depth map takes ~25 kB instead of 1.2 MB,
 #: a noisy one ~0.75 MB; every reader of TIFF (OpenCV, libtiff, tifffile, Pillow) decodes it bit-exactly.

@@ -32,8 +32,8 @@ the true surface for a 2.5 cm radius, see :func:`simgrasp.objects.mjcf.part_vert
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
-from typing import Sequence
 
 import numpy as np
 from scipy.spatial import ConvexHull

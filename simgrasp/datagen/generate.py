@@ -58,9 +58,9 @@ from typing import Any
 import numpy as np
 
 from simgrasp.datagen.candidates import CandidateConfig
+from simgrasp.datagen.verify import VerifyConfig
 from simgrasp.sensors.depth_noise import DepthNoise
 from simgrasp.sensors.presets import NOISE_PRESETS, TRAINING_NOISE
-from simgrasp.datagen.verify import VerifyConfig
 
 #: Bumped whenever a change alters the generated data for a given seed and config.
 GENERATOR_VERSION = "1"
@@ -104,7 +104,7 @@ class GenerateConfig:
         return d
 
     @classmethod
-    def from_dict(cls, d: dict) -> "GenerateConfig":
+    def from_dict(cls, d: dict) -> GenerateConfig:
         d = dict(d)
         d.pop("generator_version", None)
         d.pop("benchmark", None)
@@ -363,9 +363,9 @@ def run_scene(cfg: GenerateConfig, index: int, out_dir: Path) -> dict:
     """Generate, verify and write scene ``index``; returns its record (also in its ``_scene.json``)."""
     from simgrasp.bench.runner import derive_seed
     from simgrasp.datagen.candidates import object_hulls, sample_candidates
-    from simgrasp.sensors.depth_noise import apply_depth_noise
     from simgrasp.datagen.rig import PlacedObject, Rig
     from simgrasp.policies.image import DetectorPolicy
+    from simgrasp.sensors.depth_noise import apply_depth_noise
 
     t_start = time.perf_counter()
     cpu_start = time.process_time()  # CPU s of this process (renderer threads too): what a busy machine does not inflate

@@ -20,15 +20,14 @@ rig is idle the hand is parked outside the camera's view.
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Sequence
 
 import mujoco
 import numpy as np
 
-from simgrasp import ASSETS
-from simgrasp import gripper
+from simgrasp import ASSETS, gripper
 from simgrasp.cell.contacts import ContactTable
 from simgrasp.cell.deform import StrainMonitor
 from simgrasp.objects.mjcf import add_object, flex_id

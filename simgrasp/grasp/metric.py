@@ -8,7 +8,7 @@ polygon with the other (Sutherland-Hodgman), not on a raster.
 """
 from __future__ import annotations
 
-from typing import Iterable, Sequence
+from collections.abc import Iterable, Sequence
 
 import numpy as np
 

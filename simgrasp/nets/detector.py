@@ -25,14 +25,15 @@ from __future__ import annotations
 
 import importlib
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable, Protocol
+from typing import Protocol
 
 import numpy as np
 import torch
 from torch import nn
 
-from simgrasp.data.preprocess import Preprocessed, PreprocessConfig, preprocess
+from simgrasp.data.preprocess import PreprocessConfig, Preprocessed, preprocess
 from simgrasp.errors import SimgraspError
 from simgrasp.grasp.decode import decode
 from simgrasp.grasp.grasp import Grasp
@@ -82,13 +83,13 @@ class Detector:
         self._forward = torch.compile(net) if compile else net
 
     @classmethod
-    def from_checkpoint(cls, path: str | Path | Checkpoint, **kw) -> "Detector":
+    def from_checkpoint(cls, path: str | Path | Checkpoint, **kw) -> Detector:
         """A detector from a checkpoint file (SimgraspError when missing or not a simgrasp checkpoint)."""
         ck = path if isinstance(path, Checkpoint) else load_checkpoint(path)
         return cls(ck.build(), PreprocessConfig.from_dict(ck.preprocess), ck.decode, model_config=ck.model, **kw)
 
     @classmethod
-    def untrained(cls, model: ModelConfig | dict, size: int = 224, seed: int = 0, **kw) -> "Detector":
+    def untrained(cls, model: ModelConfig | dict, size: int = 224, seed: int = 0, **kw) -> Detector:
         """A randomly initialised network (for timing and as the untrained reference)."""
         cfg = model if isinstance(model, ModelConfig) else ModelConfig.from_dict(dict(model))
         torch.manual_seed(seed)

@@ -14,8 +14,8 @@ generator and the importer.  Everything is in metres, object frame, z up.
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import replace
-from typing import Sequence
 
 import numpy as np
 

@@ -51,9 +51,9 @@ phone 0.4).
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from functools import lru_cache
-from typing import Callable
 
 import numpy as np
 
@@ -164,7 +164,6 @@ def _mug_handle(x_wall, z_lo, z_hi, reach, r_tube):
 
 
 def _banana(decompose):
-    import trimesh
 
     # Arc of radius 0.14 m spanning 80 degrees: 0.19 m chord, the curve of a medium banana.
     a = np.linspace(np.radians(-40), np.radians(40), 17)
@@ -217,7 +216,7 @@ def _pear(decompose):
 
 
 def _duck(decompose):
-    yellow, orange = _c("ffd21f"), _c("ff7f11")
+    orange = _c("ff7f11")  # the beak; the body keeps the spec's colour
     body = G.ellipsoid_points((0.042, 0.034, 0.028), (0, 0, 0.028))
     body[:, 2] = np.maximum(body[:, 2], 0.006)  # flat base: a bath duck floats upright and stands
     body = G.hull_part(body)

@@ -46,9 +46,9 @@ import json
 import os
 import re
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
@@ -414,14 +414,6 @@ def _check_size(mesh, path, scale: float) -> None:
         thin, vol = 0.0, 0.0
     if thin < MIN_THICKNESS or vol < MIN_THICKNESS * MIN_SIZE**2:
         raise SimgraspError(f"{path}: the mesh has no volume (flat or degenerate: {thin * 1000:.2g} mm thick)")
-
-
-def _digest(data: bytes, settings: dict) -> str:
-    h = hashlib.sha256(data)
-    if not hull_fallback:
-        settings["hull_fallback"] = False
-    h.update(json.dumps(settings, sort_keys=True).encode())
-    return h.hexdigest()[:32]
 
 
 def _main_colour(mesh) -> tuple[float, float, float, float] | None:

@@ -13,8 +13,8 @@ through :func:`require_trainable`, which refuses household50 and ycb50.
 """
 from __future__ import annotations
 
+from collections.abc import Iterable
 from pathlib import Path
-from typing import Iterable
 
 from simgrasp.errors import SimgraspError
 from simgrasp.objects.spec import ObjectSpec

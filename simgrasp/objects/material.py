@@ -64,7 +64,7 @@ class Material:
         return asdict(self)
 
     @classmethod
-    def from_dict(cls, d: dict[str, Any] | None) -> "Material":
+    def from_dict(cls, d: dict[str, Any] | None) -> Material:
         if not d:
             return RIGID_MATERIAL
         names = set(cls.__dataclass_fields__)

@@ -33,7 +33,7 @@ damping gives the squeeze mode the material's damping ratio.  Names: flex
 """
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import mujoco
 import numpy as np

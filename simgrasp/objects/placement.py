@@ -26,8 +26,8 @@ copy *is* the box removal -- and the second phase runs in the cell itself.
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
-from typing import Sequence
 
 import numpy as np
 

@@ -20,7 +20,6 @@ import numpy as np
 
 from simgrasp.errors import PolicyError, SimgraspError
 from simgrasp.grasp.grasp import WorldGrasp
-
 from simgrasp.gripper import MAX_WIDTH as MAX_OPENING  # the hand's number, one source of truth
 
 WIDTH_MODES = ("adaptive", "fixed")

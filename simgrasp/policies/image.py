@@ -10,14 +10,14 @@ into world grasps through the depth and the camera model (the paper's eq. 4).
 """
 from __future__ import annotations
 
-from typing import Any, Callable, Sequence
+from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 
 from simgrasp.errors import PolicyError, SimgraspError
 from simgrasp.grasp.grasp import Grasp, WorldGrasp
 from simgrasp.policies.base import Policy
-
 from simgrasp.policies.oracle import OracleConfig
 
 #: Lowest tool-centre-point height above the table (m), the oracle's: the fingertips

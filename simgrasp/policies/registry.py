@@ -27,9 +27,10 @@ import json
 import os
 import re
 import sys
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 from simgrasp.errors import SimgraspError
 from simgrasp.policies.base import Policy
@@ -92,7 +93,7 @@ class PolicySpec:
         return d
 
     @classmethod
-    def from_dict(cls, d: dict) -> "PolicySpec":
+    def from_dict(cls, d: dict) -> PolicySpec:
         return cls(**d)
 
 

@@ -83,7 +83,7 @@ class DepthNoise:
         return asdict(self)
 
     @classmethod
-    def from_dict(cls, d: dict) -> "DepthNoise":
+    def from_dict(cls, d: dict) -> DepthNoise:
         return cls(**{k: v for k, v in d.items() if k in cls.__dataclass_fields__})
 
 

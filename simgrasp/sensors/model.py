@@ -94,7 +94,7 @@ class SensorModel:
                 "extrinsics_error_deg": float(self.extrinsics_error_deg)}
 
     @classmethod
-    def from_dict(cls, d: dict | None) -> "SensorModel":
+    def from_dict(cls, d: dict | None) -> SensorModel:
         if not d:
             return cls()
         return cls(d.get("depth_noise", TRAINING_NOISE), d.get("camera", "default"),
@@ -139,7 +139,7 @@ def cell_config(preset: CameraPreset, base: Any = None) -> Any:
     return replace(base or CellConfig(), width=int(preset.width), height=int(preset.height))
 
 
-def make_cell(objects: list, sensor: "SensorModel | None" = None, base: Any = None) -> Any:
+def make_cell(objects: list, sensor: SensorModel | None = None, base: Any = None) -> Any:
     """A Cell whose camera is the sensor's camera preset (``base``: the rest of its CellConfig)."""
     from simgrasp.simulation import Cell
 
