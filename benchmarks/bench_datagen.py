@@ -62,6 +62,8 @@ def check_physics(out: Path, k: int) -> dict:
     from simgrasp.datagen.generate import group_objects
     from simgrasp.datagen.rig import PlacedObject, Rig
     from simgrasp.datagen.verify import verify_grasp
+    from simgrasp.grasp.grasp import WorldGrasp
+    from simgrasp.policies.base import apply_width
 
     cfg = _config(out)
     modes = {"generator": (cfg.sleep, cfg.verify), "full": (False, replace(cfg.verify, isolate_margin=None))}
@@ -87,8 +89,8 @@ def check_physics(out: Path, k: int) -> dict:
             res = {}
             for mode, (rig, st, vcfg) in rigs.items():
                 t0 = time.perf_counter()
-                res[mode] = verify_grasp(rig, st, t["target"], t["position"], t["yaw"], t["width_open"], vcfg,
-                                         fragility=specs[t["target"]].fragility)
+                wg = WorldGrasp(np.asarray(t["position"], float), t["yaw"], t["width_open"], t["width_open"])
+                res[mode] = verify_grasp(rig, st, t["target"], apply_width(wg, "adaptive", vcfg.mu), vcfg)
                 secs[mode] += time.perf_counter() - t0
             total += 1
             same = res["generator"].success == res["full"].success
@@ -141,7 +143,7 @@ def check_cell(out: Path, k: int) -> dict:
             cell.settle(max_time=0.5)
             obs = cell.observe()
             if rect is not None:  # a label, exactly as a detector would return it
-                g = rect_to_grasp(rect, mu=cfg.verify.mu)
+                g = rect_to_grasp(rect)
                 wg = DetectorPolicy(lambda *_, g=g: [g], "check", mu=cfg.verify.mu).propose(obs, cell)[0]
             else:  # a rejected candidate: its pixel through the same conversion, its yaw and opening
                 g = Grasp(x=t["pixel"][0], y=t["pixel"][1], angle=0.0, width_open=1.0, width_close=1.0)

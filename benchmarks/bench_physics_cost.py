@@ -46,7 +46,7 @@ for p in range(poses):
             continue
         cell = cells.get(o.name) or cells.setdefault(o.name, Cell([o]))
         t = time.perf_counter()
-        r = run_trial(o, 1000 + p, "oracle", mu=0.4, cell=cell)
+        r = run_trial(o, 1000 + p, "oracle", cell=cell)
         out.setdefault(o.name, []).append([time.perf_counter() - t, r.outcome.status])
 print(json.dumps({"total": time.perf_counter() - t_all, "trials": out}))
 """

@@ -23,11 +23,7 @@ the Franka Hand's specification quotes.  With ``ctrl`` = w_c = mu * w_o:
 Constants and their sources (none is fitted to the paper's results):
 
 * ``DEFAULT_GRASP_FORCE`` = 40 N and ``GRASP_FORCE_RANGE`` = 30-70 N: the
-  Franka Hand's continuous grasp force is 70 N (140 N is a short-term maximum,
-  Franka Emika, "Franka Hand" product data sheet); its force control is not
-  reliable below about 30 N (franka_ros ``grasp`` documentation; libfranka
-  ``Gripper::grasp``), so 30 N is the smallest force we allow; 40 N is a
-  common default in grasping code for the hand (e.g. franka_ros examples).
+  hand's, see :mod:`simgrasp.hand` (their one home, with the sources).
 * ``KP`` = 1.5e4 N/m: a stiff width servo, so that the force is F_max after a
   few millimetres of stall.  The hand's internal controller gains are not
   published; 1e4-2e4 N/m is the order of the hand's stiffness felt at the
@@ -48,17 +44,15 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-#: Grasp force F_max (N) of a trial unless told otherwise, and the range a user may choose.
-DEFAULT_GRASP_FORCE = 40.0
-GRASP_FORCE_RANGE = (30.0, 70.0)
+from simgrasp.hand import DEFAULT_GRASP_FORCE, GRASP_FORCE_RANGE, MAX_WIDTH
+
 #: Franka Hand continuous grasp force (N): the largest F_max.
 FORCE_LIMIT = GRASP_FORCE_RANGE[1]
 #: Servo stiffness on the opening width (N/m).
 KP = 1.5e4
 #: Servo damping on the opening width (N s/m): critical for the width's 0.0575 kg.
 KV = 60.0
-#: Maximum opening width (m) and the commanded closing / opening speed (m/s of width).
-MAX_WIDTH = 0.08
+#: The commanded closing / opening speed (m/s of width); the maximum opening is the hand's (simgrasp.hand).
 CLOSING_SPEED = 0.1
 #: Names in the hand MJCF and of the actuator added here.
 TENDON = "gripper_tendon"

@@ -16,6 +16,7 @@ from simgrasp.grasp.grasp import WorldGrasp
 from simgrasp.objects.spec import ObjectSpec
 from simgrasp.observation import Observation
 from simgrasp.outcome import Outcome
+from simgrasp.policies.base import DEFAULT_MU
 
 
 @dataclass
@@ -26,7 +27,7 @@ class TrialResult:
     pose: tuple[np.ndarray, np.ndarray]
 
 
-def make_policy(policy, mu: float = 0.4, checkpoint: str | None = None, settings: dict | None = None):
+def make_policy(policy, mu: float = DEFAULT_MU, checkpoint: str | None = None, settings: dict | None = None):
     """A :class:`~simgrasp.policies.base.Policy` from a name (the bench's registry: oracle, networks,
     module:NAME with a plug-in class's ``settings``) or the policy itself; SimgraspError for an unknown name."""
     if not isinstance(policy, str):
@@ -36,7 +37,7 @@ def make_policy(policy, mu: float = 0.4, checkpoint: str | None = None, settings
     return build_policy(resolve_policy(policy, checkpoint, settings), mu=mu)
 
 
-def run_trial(obj: ObjectSpec, seed: int, policy="oracle", mu: float = 0.4, cell=None, sensor=None,
+def run_trial(obj: ObjectSpec, seed: int, policy="oracle", mu: float = DEFAULT_MU, cell=None, sensor=None,
               max_candidates: int | None = None) -> TrialResult:
     """Reset, place ``obj`` at the seeded pose, settle, render, plan and execute one grasp.
 

@@ -104,7 +104,8 @@ def test_arm_and_floating_hand_agree_on_the_same_grasp(spec):
             cell.close()
         rig = Rig([PlacedObject(name, spec, np.array([X, Y, 0.001]))])
         rig.settle(1.0)
-        hand = verify_grasp(rig, rig.get_state(), name, (X, Y, 0.03), 0.0, 0.075, VerifyConfig(mu=wc / 0.075))
+        hand = verify_grasp(rig, rig.get_state(), name, WorldGrasp(np.array([X, Y, 0.03]), 0.0, 0.075, wc),
+                            VerifyConfig())
         assert arm.status == hand.status == expect, (wc, arm.to_dict(), hand)
         if spec.material.deformable:
             assert hand.max_strain == pytest.approx(arm.max_strain, abs=0.05)

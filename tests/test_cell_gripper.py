@@ -40,3 +40,24 @@ def test_grasp_force_range_and_ramp():
 def test_no_spec_without_the_hand():
     with pytest.raises(ValueError, match="gripper_tendon"):
         gripper.add_gripper_actuator(mujoco.MjSpec())
+
+
+def test_hand_dimensions_are_those_of_the_mjcf():
+    """simgrasp.hand is the one home of the hand's numbers: they must be the compiled hand's."""
+    from simgrasp import hand
+    from simgrasp.robot import TCP_OFFSET
+
+    m = mujoco.MjModel.from_xml_path(str(HAND_XML))
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    stroke = sum(m.jnt_range[m.joint(j).id][1] for j in ("finger_joint1", "finger_joint2"))
+    assert stroke == pytest.approx(hand.MAX_WIDTH, abs=1e-9)
+    pad, finger = m.geom("left_pad"), m.geom("left_finger_collision")
+    assert 2 * pad.size[0] == pytest.approx(hand.PAD_LENGTH, abs=1e-9)
+    assert 2 * finger.size[0] == pytest.approx(hand.FINGER_WIDTH, abs=1e-9)
+    assert finger.pos[1] + finger.size[1] == pytest.approx(hand.FINGER_THICKNESS, abs=1e-9)  # from the pad face
+    finger_body = m.body("left_finger")
+    tip = finger_body.pos[2] + finger.pos[2] + finger.size[2]
+    tcp = m.site("tcp").pos[2]
+    assert tcp == pytest.approx(TCP_OFFSET, abs=1e-9)
+    assert tip - tcp == pytest.approx(hand.FINGERTIP_BELOW_TCP, abs=1e-9)

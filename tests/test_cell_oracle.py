@@ -22,12 +22,12 @@ def test_min_width_of_a_rotated_rectangle():
 
 
 def test_box_grasp_is_centred_across_its_narrow_side_below_the_top():
-    cfg = OracleConfig(mu=0.4)
+    cfg = OracleConfig()
     g = grasp_from_points(_box(0.025, 0.035, 0.03, x=0.5, y=0.0, yaw=0.3), 0.0, cfg)
     assert np.allclose(g.position, (0.5, 0.0, 0.03))  # top 0.06 - 0.03
     assert np.cos(2 * (g.yaw - 0.3)) == pytest.approx(1.0)  # opens along the box's local x
     assert g.width_open == pytest.approx(0.05 + 2 * cfg.clearance)
-    assert g.width_close == pytest.approx(0.4 * g.width_open)
+    assert g.width_close == g.width_open  # a proposal: the closing width is the protocol's (Policy.plan)
 
 
 def test_too_wide_or_flat_on_the_table_gives_no_grasp():

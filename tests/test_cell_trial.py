@@ -9,7 +9,8 @@ from simgrasp import gripper
 from simgrasp.grasp.grasp import WorldGrasp
 from simgrasp.objects.material import Material
 from simgrasp.objects.primitives import box, cylinder
-from simgrasp.policies.oracle import OracleConfig, oracle_grasps
+from simgrasp.policies.base import apply_width
+from simgrasp.policies.oracle import oracle_grasps
 from simgrasp.simulation import Cell, CellConfig
 from simgrasp.trial import run_trial
 
@@ -50,7 +51,8 @@ def test_squeeze_on_a_rigid_object_is_the_grasp_force_whatever_mu(box_cell):
     w_c holds nothing.  (The old 1750 N/m servo gave 1750 (W - w_c): 26 N at mu 0.5, 70 N at mu 0.1.)"""
     box_cell.reset()
     _place_box(box_cell)
-    [(_, g)] = oracle_grasps(box_cell, "box", OracleConfig(mu=0.5))
+    [(_, g)] = oracle_grasps(box_cell, "box")
+    g = apply_width(g, "adaptive", 0.5)
     forces = []
     for wc in (g.width_close, 0.3 * g.width_open, 0.0):
         box_cell.reset()
@@ -69,8 +71,8 @@ def test_grasp_force_sets_the_squeeze():
     cell = Cell([box()], CellConfig(grasp_force=65.0))
     try:
         _place_box(cell)
-        [(_, g)] = oracle_grasps(cell, "box", OracleConfig(mu=0.4))
-        out = cell.execute(g, "box")
+        [(_, g)] = oracle_grasps(cell, "box")
+        out = cell.execute(apply_width(g, "adaptive", 0.4), "box")
         assert out.success and out.grasp_force == 65.0
         assert out.extra["squeeze_at_close"] == pytest.approx(65.0, rel=0.05)
     finally:
@@ -85,8 +87,8 @@ def test_brittle_object_cracks_above_its_force_and_rigid_ones_never_break():
         cell = Cell([brittle], CellConfig(grasp_force=force))
         try:
             _place_box(cell, name="shell")
-            [(_, g)] = oracle_grasps(cell, "shell", OracleConfig(mu=0.2))
-            out = cell.execute(g, "shell")
+            [(_, g)] = oracle_grasps(cell, "shell")
+            out = cell.execute(apply_width(g, "adaptive", 0.2), "shell")
             assert out.damage == cracked and out.success == (not cracked), (force, out.to_dict())
             assert out.max_strain == 0.0
         finally:

@@ -108,7 +108,7 @@ def test_labels_convert_back_to_the_verified_grasps(one_worker):
         won = [t for t in scene["trials"] if t.get("success")]
         assert len(won) == len(s.rects)
         for rect, t in zip(s.rects, won):
-            wg = to_world(rect_to_grasp(rect, mu=0.4), s.depth, s.camera)
+            wg = to_world(rect_to_grasp(rect), s.depth, s.camera)
             z_min = MIN_TCP_HEIGHT  # the image policy raises grasps to the lowest safe TCP height
             assert np.allclose(wg.position[:2], t["position"][:2], atol=1e-3)
             assert max(wg.position[2], z_min) == pytest.approx(t["position"][2], abs=1e-3)

@@ -5,9 +5,19 @@ import numpy as np
 import pytest
 
 from simgrasp.datagen.rig import PlacedObject, Rig
-from simgrasp.datagen.verify import VerifyConfig, verify_grasp
+from simgrasp.datagen.verify import VerifyConfig
+from simgrasp.datagen.verify import verify_grasp as _verify
+from simgrasp.grasp.grasp import WorldGrasp
 from simgrasp.objects.material import Material
 from simgrasp.objects.spec import ObjectSpec, Part
+from simgrasp.policies.base import apply_width
+
+
+def verify_grasp(rig, state, target, position, yaw, width_open, cfg=None):
+    """The trial of a grasp with the protocol's widths (w_c = cfg.mu * w_o, applied by apply_width)."""
+    cfg = cfg or VerifyConfig()
+    g = WorldGrasp(np.asarray(position, float), yaw, width_open, width_open)
+    return _verify(rig, state, target, apply_width(g, "adaptive", cfg.mu), cfg)
 
 
 def _box(name, hx, hy, hz, mass=0.2):

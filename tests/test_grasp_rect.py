@@ -23,8 +23,9 @@ def test_angle_is_counter_clockwise_on_screen():
 @pytest.mark.parametrize("angle", [-np.pi / 2, -1.2, -0.3, 0.0, 0.7, 1.5])
 def test_grasp_rect_round_trip(angle):
     g = Grasp(x=12.5, y=-3.0, angle=angle, width_open=33.0, width_close=13.2, quality=0.7, length=11.0)
-    back = rect_to_grasp(grasp_to_rect(g), quality=0.7, mu=0.4)
-    for k in ("x", "y", "width_open", "width_close", "length", "quality"):
+    back = rect_to_grasp(grasp_to_rect(g), quality=0.7)
+    assert back.width_close == back.width_open  # a rectangle has no closing width
+    for k in ("x", "y", "width_open", "length", "quality"):
         assert getattr(back, k) == pytest.approx(getattr(g, k), abs=1e-9)
     assert angle_diff(back.angle, g.angle) < 1e-9
     assert -np.pi / 2 <= back.angle < np.pi / 2

@@ -38,7 +38,7 @@ def test_targets_then_decode_recover_the_grasp(angle):
     assert (d.x, d.y) == pytest.approx((g.x, g.y), abs=1.0)
     assert angle_diff(d.angle, angle) < 1e-5
     assert d.width_open == pytest.approx(60.0, rel=1e-5)
-    assert d.width_close == pytest.approx(0.4 * d.width_open)
+    assert d.width_close == d.width_open  # the network proposes an opening; w_c is the protocol's
     assert 0.5 < d.quality <= 1.0
     assert is_correct(d, rects(g))
 

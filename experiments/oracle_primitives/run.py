@@ -25,6 +25,7 @@ import numpy as np  # noqa: E402
 
 import simgrasp  # noqa: E402,F401  (sets MUJOCO_GL)
 from simgrasp.objects.primitives import PRIMITIVES  # noqa: E402
+from simgrasp.policies.base import DEFAULT_MU  # noqa: E402
 from simgrasp.simulation import Cell  # noqa: E402
 from simgrasp.trial import run_trial  # noqa: E402
 
@@ -32,7 +33,7 @@ from simgrasp.trial import run_trial  # noqa: E402
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--trials", type=int, default=100)
-    ap.add_argument("--mu", type=float, default=0.4)
+    ap.add_argument("--mu", type=float, default=DEFAULT_MU)
     ap.add_argument("--controls", type=int, default=15, help="negative-control trials (0 = none)")
     ap.add_argument("--out", default=str(HERE / "report.md"))
     args = ap.parse_args(argv)

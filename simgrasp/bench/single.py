@@ -21,7 +21,6 @@ if TYPE_CHECKING:
     from simgrasp.bench.protocol import RunOptions
 
 DEFAULT_POSES = 10
-DEFAULT_MU = 0.4
 
 
 def pose_seed(run_seed: int, obj: str, pose: int) -> int:

@@ -10,9 +10,15 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from simgrasp.bench.mu_sweep import DEFAULT_MUS
+from simgrasp.hand import DEFAULT_GRASP_FORCE, GRASP_FORCE_RANGE, MAX_WIDTH
 from simgrasp.limits import DEFAULT_TRIAL_TIMEOUT_S
+from simgrasp.policies.base import DEFAULT_MU
 
 DEFAULT_SET = "ycb50"  # real YCB scans; household50 stays available with --set household50
+#: The grasp force range in --help (simgrasp.hand's numbers).
+GRASP_FORCE_HELP = "{:g}-{:g}".format(*GRASP_FORCE_RANGE)
+MU_HELP = f"closing ratio w_c = mu * w_o, in (0, 1] (default {DEFAULT_MU:g})"
 
 
 def _common(p: argparse.ArgumentParser, trials_help: str | None) -> None:
@@ -31,10 +37,11 @@ def _common(p: argparse.ArgumentParser, trials_help: str | None) -> None:
     g.add_argument("--objects", dest="objects_dir", default=None,
                    help="folder of imported objects (simgrasp objects import ... --out DIR)")
     p.add_argument("--width", default="adaptive", help="adaptive (default: w_o from the policy, w_c = mu * w_o) "
-                                                       "or fixed (open fully 0.08 m, close fully)")
+                                                       f"or fixed (open fully {MAX_WIDTH:g} m, close fully)")
     p.add_argument("--seed", type=int, default=0, help="run seed, 0 to 2^32-1 (default 0)")
     p.add_argument("--grasp-force", type=float, default=None,
-                   help="gripper grasp force F_max in N, 30-70 (default 40, the Franka Hand's usual)")
+                   help=f"gripper grasp force F_max in N, {GRASP_FORCE_HELP} (default {DEFAULT_GRASP_FORCE:g}, "
+                        "the Franka Hand's usual)")
     from simgrasp.commands.sensorargs import add_sensor_arguments
 
     add_sensor_arguments(p)
@@ -76,15 +83,16 @@ def register(subparsers) -> None:
     sub = bench.add_subparsers(dest="protocol", metavar="PROTOCOL", required=True)
     p = sub.add_parser("single", help="single objects at seeded poses (paper 8.1, table 5)")
     _common(p, "number of trials (default: 10 poses per object, 500 for ycb50 and household50)")
-    p.add_argument("--mu", default="0.4", help="closing ratio w_c = mu * w_o, in (0, 1] (default 0.4)")
+    p.add_argument("--mu", default=None, help=MU_HELP)
     p = sub.add_parser("clutter", help="clutter removal from dumped piles (paper 8.2, table 6)")
     _common(p, None)
-    p.add_argument("--mu", default="0.4", help="closing ratio w_c = mu * w_o, in (0, 1] (default 0.4)")
+    p.add_argument("--mu", default=None, help=MU_HELP)
     p.add_argument("--episodes", type=int, default=None, help="episodes (default 20)")
     p.add_argument("--n-objects", type=int, default=None, help="objects per pile (default 15)")
     p = sub.add_parser("mu-sweep", help="w_c = mu * w_o for several mu (paper 7.1)")
     _common(p, "grasps per mu (default 100)")
-    p.add_argument("--mu", default="0.1,0.2,0.3,0.4,0.5", help="comma-separated mu values in (0, 1]")
+    p.add_argument("--mu", default=None, help="comma-separated mu values in (0, 1] (default "
+                                              + ",".join(f"{m:g}" for m in DEFAULT_MUS) + ")")
     p = sub.add_parser("report", help="regenerate report.md, report.html, plots, pictures and videos of a run folder")
     p.add_argument("run_dir", help="a run folder written by simgrasp bench")
     p.add_argument("--videos", type=int, default=None,
@@ -163,7 +171,10 @@ def build(args: argparse.Namespace) -> tuple[dict, dict, Path, list[str], dict]:
     check_count(getattr(args, "n_objects", None), "--n-objects")
     if args.trial_timeout is not None:
         check_timeout(args.trial_timeout)
-    mus = _mus(args.mu)
+    if args.mu is not None:
+        mus = _mus(args.mu)
+    else:
+        mus = list(DEFAULT_MUS) if proto == "mu-sweep" else [DEFAULT_MU]
     if proto != "mu-sweep" and len(mus) != 1:
         raise SimgraspError(f"--mu takes one value for {proto}, got {args.mu}")
     width = check_width_mode(args.width)

@@ -13,6 +13,9 @@ from __future__ import annotations
 
 import argparse
 
+from simgrasp.commands.bench import GRASP_FORCE_HELP, _grasp_force
+from simgrasp.hand import DEFAULT_GRASP_FORCE
+
 
 def register(subparsers) -> None:
     p = subparsers.add_parser("dataset", help="generate simulated grasp datasets",
@@ -44,7 +47,8 @@ def register(subparsers) -> None:
     g.add_argument("--no-sleep", dest="sleep", action="store_false",
                    help="simulate every resting object at every step (slower)")
     g.add_argument("--grasp-force", type=float, default=None,
-                   help="gripper grasp force F_max in N for the verification trials, 30-70 (default 40)")
+                   help=f"gripper grasp force F_max in N for the verification trials, {GRASP_FORCE_HELP} "
+                        f"(default {DEFAULT_GRASP_FORCE:g})")
     g.add_argument("--no-progress", action="store_true", help="no progress bar")
     g.set_defaults(func=run)
     p.set_defaults(func=lambda args: p.print_help() or 2)
@@ -80,8 +84,6 @@ def run(args: argparse.Namespace) -> int:
             raise SimgraspError(f"--candidates must be at least 1, got {args.candidates}")
         cfg = replace(cfg, candidates_per_scene=args.candidates)
     if args.grasp_force is not None:
-        from simgrasp.commands.bench import _grasp_force
-
         cfg = replace(cfg, verify=replace(cfg.verify, grasp_force=_grasp_force(args.grasp_force)))
     if cfg.objects != "procedural":
         from simgrasp.datagen.generate import group_objects

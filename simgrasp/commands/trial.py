@@ -11,6 +11,10 @@ import json
 import os
 import sys
 
+from simgrasp.commands.bench import GRASP_FORCE_HELP, MU_HELP, _grasp_force, add_plugin_arguments
+from simgrasp.hand import DEFAULT_GRASP_FORCE
+from simgrasp.policies.base import DEFAULT_MU, check_mu
+
 
 def register(subparsers) -> None:
     p = subparsers.add_parser("trial", help="one seeded grasp trial on one object",
@@ -22,14 +26,12 @@ def register(subparsers) -> None:
                         "(edinet, ggcnn, grconvnet ...; needs its checkpoint) or file.py:NAME / module:NAME, "
                         "a plug-in function or class (see examples/my_detector.py)")
     p.add_argument("--checkpoint", default=None, help="checkpoint for a network policy (default models/<policy>.pt)")
-    from simgrasp.commands.bench import add_plugin_arguments
-
     add_plugin_arguments(p)
     p.add_argument("--object", default="box", help="object name: box, cylinder, sphere, a household50 or a ycb50 object")
     p.add_argument("--seed", type=int, default=0, help="seed of the object's pose (default 0)")
-    p.add_argument("--mu", type=float, default=0.4, help="closing ratio w_c = mu * w_o, in (0, 1] (default 0.4)")
+    p.add_argument("--mu", default=None, help=MU_HELP)
     p.add_argument("--grasp-force", type=float, default=None,
-                   help="gripper grasp force F_max in N, 30-70 (default 40)")
+                   help=f"gripper grasp force F_max in N, {GRASP_FORCE_HELP} (default {DEFAULT_GRASP_FORCE:g})")
     p.add_argument("--json", action="store_true", help="print the outcome as one JSON line")
     p.add_argument("--image", default=None, metavar="PNG", help="save the camera view with the grasp drawn")
     p.add_argument("--view", action="store_true", help="run the trial in MuJoCo's interactive viewer")
@@ -55,8 +57,9 @@ def run(args: argparse.Namespace) -> int:
 
     check_seed(args.seed)
     max_candidates = check_max_candidates(args.max_candidates)
-    # one-line errors: name, checkpoint, settings, mu
-    policy = make_policy(args.policy, args.mu, args.checkpoint, parse_policy_args(args.policy_arg))
+    mu = DEFAULT_MU if args.mu is None else check_mu(args.mu)
+    # one-line errors: name, checkpoint, settings
+    policy = make_policy(args.policy, mu, args.checkpoint, parse_policy_args(args.policy_arg))
     sensor = sensor_from_args(args)
     if args.view:
         if not _has_display():
@@ -67,7 +70,6 @@ def run(args: argparse.Namespace) -> int:
 
     obj = find_object(args.object)
 
-    from simgrasp.commands.bench import _grasp_force
     from simgrasp.sensors import make_cell
     from simgrasp.simulation import CellConfig
     from simgrasp.trial import draw_grasp, run_trial
@@ -93,7 +95,7 @@ def run(args: argparse.Namespace) -> int:
             viewer.sync()
 
         cell.step_callback = sync
-    result = run_trial(obj, args.seed, policy, args.mu, cell=cell, sensor=sensor, max_candidates=max_candidates)
+    result = run_trial(obj, args.seed, policy, mu, cell=cell, sensor=sensor, max_candidates=max_candidates)
     out = result.outcome
     if args.image:
         import cv2

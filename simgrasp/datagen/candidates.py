@@ -38,7 +38,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 from scipy.spatial import ConvexHull
 
-from simgrasp.gripper import MAX_WIDTH
+from simgrasp.hand import FINGER_THICKNESS, FINGER_WIDTH, FINGERTIP_BELOW_TCP, MAX_WIDTH, PAD_LENGTH
 from simgrasp.objects.mjcf import part_vertices
 from simgrasp.objects.spec import ObjectSpec
 from simgrasp.policies.oracle import OracleConfig
@@ -68,10 +68,10 @@ class CandidateConfig:
     max_opening: float = MAX_WIDTH
     clearance: float = OracleConfig.clearance          # m per side, open jaw to object
     min_clearance: float = OracleConfig.min_clearance  # m per side, below which it does not fit
-    finger_width: float = 0.021
-    finger_thickness: float = 0.021
-    tip_below_tcp: float = 0.009
-    jaw: float = 0.017
+    finger_width: float = FINGER_WIDTH
+    finger_thickness: float = FINGER_THICKNESS
+    tip_below_tcp: float = FINGERTIP_BELOW_TCP
+    jaw: float = PAD_LENGTH
     table_margin: float = 0.001    # m, sampled contacts at least this far above the table
     min_depth_below_top: float = 0.002  # m, and this far below the object's top
 

@@ -308,7 +308,7 @@ def _try_candidate(sc: _Scene, c, policy) -> tuple[dict, Any]:
         return trial, None
     wg.width_open = min(need + 2 * cc.clearance, MAX_WIDTH)
     wg = apply_width(wg, "adaptive", cfg.verify.mu)
-    res = verify_grasp(sc.rig, sc.state, c.target, wg.position, wg.yaw, wg.width_open, cfg.verify)
+    res = verify_grasp(sc.rig, sc.state, c.target, wg, cfg.verify)
     trial.update(res.to_dict())
     trial["position"] = [round(float(v), 5) for v in wg.position]
     trial["pixel"] = [round(float(g.x), 2), round(float(g.y), 2)]
@@ -322,7 +322,8 @@ def _try_candidate(sc: _Scene, c, policy) -> tuple[dict, Any]:
     w_label = min(gap + 2 * cc.clearance, MAX_WIDTH)
     trial["label_opening"] = "contact"
     if abs(w_label - wg.width_open) > cfg.relabel_tolerance:
-        again = verify_grasp(sc.rig, sc.state, c.target, wg.position, wg.yaw, w_label, cfg.verify)
+        at_label = apply_width(replace(wg, width_open=w_label), "adaptive", cfg.verify.mu)
+        again = verify_grasp(sc.rig, sc.state, c.target, at_label, cfg.verify)
         trial["relabel"] = again.to_dict()
         if not again.success:
             trial["label_opening"] = "tested"

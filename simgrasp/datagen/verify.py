@@ -9,7 +9,7 @@ and its outcome rules:
    something there is a failure (``pregrasp_collision``, as in VGN);
 2. it descends in a straight line to the grasp at ``approach_speed``;
 3. the gripper servo (the benchmark's force model, with the trial's grasp force) is ramped
-   from w_o towards w_c = mu * w_o at the hand's closing speed and left to squeeze for
+   from w_o towards the grasp's w_c (``apply_width``'s mu * w_o) at the hand's closing speed and left to squeeze for
    ``squeeze_time``;
 4. the hand lifts ``lift_height`` at ``lift_speed`` and holds ``hold_time``;
 5. success: the target's lowest point ends at least ``success_height`` above
@@ -42,7 +42,10 @@ from simgrasp import gripper
 from simgrasp.cell import rules
 from simgrasp.cell.contacts import LEFT, RIGHT, ContactMonitor, hand_contacts
 from simgrasp.datagen.rig import Rig
+from simgrasp.grasp.grasp import WorldGrasp
+from simgrasp.hand import MAX_WIDTH
 from simgrasp.objects.mjcf import object_vertices
+from simgrasp.policies.base import DEFAULT_MU
 from simgrasp.simulation import CellConfig
 
 _CELL = CellConfig()
@@ -54,7 +57,8 @@ _SAMPLE_EVERY = 5
 class VerifyConfig:
     """Trial parameters (stored in the dataset manifest); defaults are the benchmark cell's."""
 
-    mu: float = 0.4
+    #: The generator's w_c = mu * w_o, applied to its grasps by ``apply_width`` before they come here.
+    mu: float = DEFAULT_MU
     pregrasp_height: float = _CELL.pregrasp_height
     approach_speed: float = _CELL.approach_speed
     dwell_time: float = _CELL.dwell_time
@@ -99,27 +103,32 @@ class TrialResult:
         return out
 
 
-def verify_grasp(rig: Rig, state: np.ndarray, target: str, position, yaw: float, width_open: float,
+def verify_grasp(rig: Rig, state: np.ndarray, target: str, grasp: WorldGrasp,
                  cfg: VerifyConfig | None = None) -> TrialResult:
-    """Run one grasp trial from ``state`` (see the module doc); the rig is left in the final state."""
+    """Run one grasp trial from ``state`` (see the module doc); the rig is left in the final state.
+
+    ``grasp`` carries the widths to execute (``Policy.plan`` / ``apply_width`` set them: w_c = mu * w_o).
+    """
     cfg = cfg or VerifyConfig()
+    position, yaw = grasp.position, float(grasp.yaw)
     rig.isolate(None)
     rig.set_state(state)
     if cfg.isolate_margin is not None:
         rig.isolate(rig.neighbourhood(position, yaw, cfg.isolate_margin))
         mujoco.mj_forward(rig.model, rig.data)
     try:
-        return _trial(rig, target, position, yaw, width_open, cfg)
+        return _trial(rig, target, position, yaw, grasp.width_open, grasp.width_close, cfg)
     finally:
         rig.isolate(None)
 
 
-def _trial(rig: Rig, target: str, position, yaw: float, width_open: float, cfg: VerifyConfig) -> TrialResult:
+def _trial(rig: Rig, target: str, position, yaw: float, width_open: float, width_close: float,
+           cfg: VerifyConfig) -> TrialResult:
     m, d = rig.model, rig.data
     dt = m.opt.timestep
     x, y, z = (float(v) for v in position)
-    w_o = float(np.clip(width_open, 0.0, gripper.MAX_WIDTH))
-    w_c = cfg.mu * w_o
+    w_o = float(np.clip(width_open, 0.0, MAX_WIDTH))
+    w_c = float(width_close)
     table = rig.contacts
     ti = rig.object_index[target]
     tb = rig.object_bodies[target]

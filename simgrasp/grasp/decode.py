@@ -5,7 +5,9 @@ several are the local maxima of Q above ``threshold`` that are at least
 ``min_distance`` pixels apart, one per grasp region (figure 4a).  The angle is
 atan2(sin 2phi, cos 2phi) / 2 at the peak, the opening width ``width *
 width_scale`` pixels (``width_scale`` from the model's configuration, the
-value the targets were made with), ``width_close = mu * width_open``.
+value the targets were made with).  ``width_close`` is ``width_open``: a
+network proposes an opening only; the closing width w_c = mu * w_o is the
+protocol's, set in :meth:`simgrasp.policies.base.Policy.plan`.
 
 Everything is in network-input pixels; map to camera pixels with
 ``Preprocessed.grasp_to_source`` and to metres with
@@ -18,9 +20,6 @@ import numpy as np
 
 from simgrasp.grasp.grasp import Grasp
 from simgrasp.grasp.rect import DEFAULT_JAW_RATIO, wrap_angle
-
-#: w_c = mu * w_o; the paper found mu = 0.4 best (section 7.1).
-DEFAULT_MU = 0.4
 
 
 def _as_map(m, name: str) -> np.ndarray:
@@ -78,7 +77,7 @@ def centre_of_plateau(q: np.ndarray, r: int, c: int, tol: float = 1e-3, radius: 
 
 
 def decode(q, cos, sin, width, width_scale: float, n_grasps: int = 1, sigma: float = 2.0,
-           min_distance: int = 20, threshold: float = 0.2, mu: float = DEFAULT_MU,
+           min_distance: int = 20, threshold: float = 0.2,
            jaw_ratio: float = DEFAULT_JAW_RATIO, jaw_length: float | None = None) -> list[Grasp]:
     """Grasps from the four output maps (each (H, W), (1, H, W) or (1, 1, H, W); numpy or torch).
 
@@ -111,7 +110,7 @@ def decode(q, cos, sin, width, width_scale: float, n_grasps: int = 1, sigma: flo
         seen.add((r, col))
         a = float(wrap_angle(0.5 * np.arctan2(s[r, col], c[r, col])))
         wo = float(max(w[r, col], 0.0) * width_scale)
-        out.append(Grasp(x=float(col), y=float(r), angle=a, width_open=wo, width_close=mu * wo,
+        out.append(Grasp(x=float(col), y=float(r), angle=a, width_open=wo, width_close=wo,
                          quality=float(qs[r, col]),
                          length=float(jaw_length) if jaw_length else jaw_ratio * wo))
     return out

@@ -14,7 +14,8 @@ class Grasp:
     ``angle``: phi in [-pi/2, pi/2), the direction in which the jaws open,
     measured from the image +x axis towards the image -y axis (counter-clockwise
     on screen, as in GG-CNN and GR-ConvNet).  ``width_open`` w_o and
-    ``width_close`` w_c = mu * w_o in pixels; ``length``: the jaw size in
+    ``width_close`` w_c in pixels (a detector's proposal leaves w_c = w_o; the
+    protocol's width rule sets w_c = mu * w_o, ``Policy.plan``); ``length``: the jaw size in
     pixels (the rectangle's second edge); ``quality`` Q in [0, 1].
     """
 
@@ -34,7 +35,7 @@ class WorldGrasp:
     ``position``: the tool centre point at the grasp, metres (3,).  ``yaw``:
     rotation about world z of the jaw-opening direction (0 = opening along
     world x).  ``width_open`` and ``width_close``: finger opening in metres
-    (0 to 0.08).  ``quality``: the detector's Q.  ``proposed_width_open``: the
+    (0 to the hand's maximum, :data:`simgrasp.hand.MAX_WIDTH`).  ``quality``: the detector's Q.  ``proposed_width_open``: the
     opening the policy proposed before the protocol's width rule clipped it to
     the hand (or replaced it, ``--width fixed``); None where no rule was applied.
     It is bookkeeping, not part of the executed grasp (:meth:`to_dict` leaves it out).

@@ -64,10 +64,10 @@ def grasp_to_rect(g: Grasp, jaw_ratio: float = DEFAULT_JAW_RATIO) -> np.ndarray:
     return params_to_rects(g.x, g.y, g.angle, g.width_open, length)[0]
 
 
-def rect_to_grasp(rect, quality: float = 1.0, mu: float = 1.0) -> Grasp:
-    """A Grasp from corners (4, 2); ``width_close = mu * width_open`` (labels have no closing width)."""
+def rect_to_grasp(rect, quality: float = 1.0) -> Grasp:
+    """A Grasp from corners (4, 2); ``width_close = width_open`` (labels have no closing width)."""
     x, y, a, w, l = (float(v[0]) for v in rects_to_params(rect))
-    return Grasp(x=x, y=y, angle=a, width_open=w, width_close=mu * w, quality=float(quality), length=l)
+    return Grasp(x=x, y=y, angle=a, width_open=w, width_close=w, quality=float(quality), length=l)
 
 
 def as_rect(g) -> np.ndarray:

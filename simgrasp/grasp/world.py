@@ -8,7 +8,7 @@ direction is the image line through the centre at angle phi, intersected
 with the horizontal plane through S; its world yaw is the ``yaw``.  Widths are
 the distance between the back-projections of the two jaw ends of the image
 segment onto that plane (for a top-down camera simply ``w_px * depth / f``),
-so ``width_close / width_open`` keeps the image ratio (w_c = mu * w_o).
+so ``width_close / width_open`` keeps the image ratio.
 
 ``to_image`` is the inverse (given the same depth): exact for centre, angle
 and widths with a camera looking straight down; with a tilted camera the

@@ -11,8 +11,9 @@ dict of plain Python values and tensors, read back with
   depth normalisation, ``width_scale``) -- inference must use exactly this;
 - ``target``: the target-map config used in training (grasp-region share etc.);
 - ``decode``: keyword arguments of :func:`simgrasp.grasp.decode.decode`
-  (smoothing sigma, peak distance and threshold, mu) used in evaluation, so
-  that evaluation and the benchmark decode alike;
+  (smoothing sigma, peak distance and threshold, jaw size) used in evaluation, so
+  that evaluation and the benchmark decode alike (mu is not among them: it is the
+  run's, applied in ``Policy.plan``; a ``mu`` older checkpoints carry is dropped on load);
 - ``provenance``: dataset, seed, split, training command, epochs, wall time,
   metrics -- free-form but JSON-friendly;
 - ``state_dict``: the weights;
@@ -130,7 +131,7 @@ def load_checkpoint(path: str | Path) -> Checkpoint:
             preprocess=d["preprocess"],
             state_dict=d["state_dict"],
             target=d.get("target", {}),
-            decode=d.get("decode", {}),
+            decode=_decode_settings(d.get("decode", {})),
             provenance=d.get("provenance", {}),
             training=d.get("training"),
             path=path,
@@ -144,6 +145,13 @@ def load_checkpoint(path: str | Path) -> Checkpoint:
             f"preprocessing {pre_mode!r} at {pre_size} px"
         )
     return ck
+
+
+def _decode_settings(decode: dict) -> dict:
+    """A checkpoint's decoding settings without ``mu``: checkpoints written before mu had one home
+    (simgrasp.policies.base) froze decode()'s default 0.4 in; decode no longer takes it, and the
+    closing width was always overwritten by the policy's mu, so dropping it changes no grasp."""
+    return {k: v for k, v in dict(decode).items() if k != "mu"}
 
 
 def load_weights(net: nn.Module, state_dict: dict, source: object = "checkpoint") -> None:

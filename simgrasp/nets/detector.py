@@ -53,7 +53,7 @@ class Detector:
     ``net``: a model from :func:`simgrasp.nets.registry.build_model`;
     ``preprocess_cfg``: the config it was trained with; ``decode_kw``: extra
     arguments of :func:`simgrasp.grasp.decode.decode` (``sigma``,
-    ``min_distance``, ``threshold``, ``mu``, ``jaw_ratio``).
+    ``min_distance``, ``threshold``, ``jaw_ratio``, ``jaw_length``).
     ``channels_last``: NHWC memory layout (EDINet forward 1.2-1.5x faster on
     this CPU); ``fold_bn``: fold batch norms into the preceding convs (same
     outputs, EDINet forward another ~15% faster); ``compile``: ``torch.compile``

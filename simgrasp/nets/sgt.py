@@ -99,7 +99,7 @@ class SceneReplay:
         target = self.target_under(wg.position[:2])
         if target is None:
             return {"success": False, "status": "no_object_under_grasp"}
-        res = verify_grasp(self.rig, self.state, target, wg.position, wg.yaw, wg.width_open, self.cfg.verify)
+        res = verify_grasp(self.rig, self.state, target, wg, self.cfg.verify)
         return {"success": bool(res.success), "status": res.status, "target": target}
 
 

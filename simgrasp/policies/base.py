@@ -9,6 +9,10 @@ like with like:
   the closing width w_c = mu * w_o (paper 7.1);
 * ``fixed`` (the conventional method the paper compares against): open fully
   and close fully, whatever the policy proposed.
+
+This is the one place mu is applied: a policy's :meth:`Policy.propose` leaves
+the closing width alone (detectors, the oracle), and :data:`DEFAULT_MU` is the
+one default every run configuration (CLI, dataset generator) takes.
 """
 from __future__ import annotations
 
@@ -20,9 +24,11 @@ import numpy as np
 
 from simgrasp.errors import PolicyError, SimgraspError
 from simgrasp.grasp.grasp import WorldGrasp
-from simgrasp.gripper import MAX_WIDTH as MAX_OPENING  # the hand's number, one source of truth
+from simgrasp.hand import MAX_WIDTH as MAX_OPENING  # the hand's number, one source of truth
 
 WIDTH_MODES = ("adaptive", "fixed")
+#: w_c = mu * w_o: the paper found mu = 0.4 best (section 7.1).
+DEFAULT_MU = 0.4
 
 
 def check_mu(mu: float) -> float:
@@ -66,7 +72,7 @@ class Policy(ABC):
     #: A plug-in class's ``--policy-arg`` settings, for the records (None for the others).
     settings: dict | None = None
 
-    def __init__(self, mu: float = 0.4, width: str = "adaptive") -> None:
+    def __init__(self, mu: float = DEFAULT_MU, width: str = "adaptive") -> None:
         self.mu = check_mu(mu)
         self.width = check_width_mode(width)
 

@@ -17,7 +17,7 @@ import numpy as np
 
 from simgrasp.errors import PolicyError, SimgraspError
 from simgrasp.grasp.grasp import Grasp, WorldGrasp
-from simgrasp.policies.base import Policy
+from simgrasp.policies.base import DEFAULT_MU, Policy
 from simgrasp.policies.oracle import OracleConfig
 
 #: Lowest tool-centre-point height above the table (m), the oracle's: the fingertips
@@ -63,7 +63,7 @@ def checked_grasps(grasps: Any, name: str) -> list[Grasp]:
 class DetectorPolicy(Policy):
     """Wraps an image-space detector; ``name`` names it in reports."""
 
-    def __init__(self, detect: Detect, name: str, mu: float = 0.4, width: str = "adaptive") -> None:
+    def __init__(self, detect: Detect, name: str, mu: float = DEFAULT_MU, width: str = "adaptive") -> None:
         from simgrasp.plugin import as_detector
 
         super().__init__(mu=mu, width=width)
@@ -95,7 +95,7 @@ class DetectorPolicy(Policy):
 class BrokenPolicy(Policy):
     """A plug-in whose construction failed in the worker: every trial is a ``policy_error`` saying why."""
 
-    def __init__(self, message: str, name: str, mu: float = 0.4, width: str = "adaptive") -> None:
+    def __init__(self, message: str, name: str, mu: float = DEFAULT_MU, width: str = "adaptive") -> None:
         super().__init__(mu=mu, width=width)
         self.message = message
         self.name = name

@@ -16,7 +16,8 @@ clearance (no room for a finger between them); the enclosed span is the
 object width W there.  The grasp is feasible if W fits in the hand with at
 least ``min_clearance`` per side and both open fingers land in free space.
 Then w_o = W + 2 * clearance (less if the hand or a neighbouring part leaves
-less room) and w_c = mu * w_o (paper 7.1); the TCP goes ``grasp_depth`` below
+less room); the closing width is the protocol's (``Policy.plan``: w_c = mu * w_o,
+paper 7.1), the proposal's ``width_close`` is w_o.  The TCP goes ``grasp_depth`` below
 the top of the enclosed parts (half their height for flat objects), never
 lower than ``min_tcp_height`` above the table.
 
@@ -34,12 +35,11 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from simgrasp.grasp.grasp import WorldGrasp
-from simgrasp.gripper import MAX_WIDTH
+from simgrasp.hand import FINGER_THICKNESS, FINGERTIP_BELOW_TCP, MAX_WIDTH, PAD_LENGTH
 
 
 @dataclass(frozen=True)
 class OracleConfig:
-    mu: float = 0.4
     # Clearance per side between an open jaw and the object: ``clearance``, but at most
     # ``clearance_ratio`` x the width so that w_c = mu w_o still squeezes thin objects
     # (w_o = 1.5 W at most: w_c < W for any mu < 0.67), and at least ``min_clearance``;
@@ -49,11 +49,12 @@ class OracleConfig:
     min_clearance: float = 0.002
     grasp_depth: float = 0.03  # m below the top of the grasped parts
     min_tcp_height: float = 0.011  # m above the table: fingertips 2 mm above it
-    # Franka Hand geometry (assets/panda/hand_body.xml): pads 17 mm long, the finger
-    # (pad + body) 21 mm thick from its inner face, its tip 9 mm below the TCP.
-    strip_half: float = 0.011
-    finger_thickness: float = 0.022
-    fingertip_below_tcp: float = 0.009
+    # The Franka Hand (simgrasp.hand) with margins: the strip the pads sweep is the pads' half
+    # length (8.5 mm) plus 2.5 mm, a finger 1 mm thicker than its 21 mm; rounded to the micrometre
+    # so that the values are exactly those the committed results were computed with.
+    strip_half: float = round(PAD_LENGTH / 2 + 0.0025, 6)
+    finger_thickness: float = round(FINGER_THICKNESS + 0.001, 6)
+    fingertip_below_tcp: float = FINGERTIP_BELOW_TCP
     # Largest allowed shortfall (m) of the span under the pads against the full extent of
     # the grasped parts along the jaw direction (see _evaluate).
     max_chord_loss: float = 0.004
@@ -275,7 +276,7 @@ def grasps_from_parts(parts_world: list[np.ndarray], table_z: float, com: np.nda
         yaw = float(np.arctan2(n[1], n[0]))
         yaw = (yaw + np.pi / 2) % np.pi - np.pi / 2  # jaw symmetry: [-pi/2, pi/2)
         w_o = min(width + 2.0 * room, MAX_WIDTH)
-        scored.append((score, WorldGrasp(np.array([centre[0], centre[1], z]), yaw, w_o, config.mu * w_o,
+        scored.append((score, WorldGrasp(np.array([centre[0], centre[1], z]), yaw, w_o, w_o,
                                          quality=1.0 / (1.0 + 10.0 * score))))
     scored.sort(key=lambda t: t[0])
     return [g for _, g in scored]

@@ -22,4 +22,4 @@ class OraclePolicy(Policy):
     def propose(self, obs: Any, cell: Any) -> list[WorldGrasp]:
         from simgrasp.policies.oracle import OracleConfig, oracle_grasps
 
-        return [g for _, g in oracle_grasps(cell, None, OracleConfig(mu=self.mu))]
+        return [g for _, g in oracle_grasps(cell, None, OracleConfig())]

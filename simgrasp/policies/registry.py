@@ -33,7 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from simgrasp.errors import SimgraspError
-from simgrasp.policies.base import Policy
+from simgrasp.policies.base import DEFAULT_MU, Policy
 
 #: Network policy name -> default checkpoint file in models/ (issue 6 ships them).
 NETWORKS = {
@@ -285,7 +285,7 @@ def settings_files(spec: PolicySpec) -> dict[str, str]:
     return out
 
 
-def build_policy(spec: PolicySpec, mu: float = 0.4, width: str = "adaptive") -> Policy:
+def build_policy(spec: PolicySpec, mu: float = DEFAULT_MU, width: str = "adaptive") -> Policy:
     """The policy a worker runs (imports torch or the oracle only here)."""
     from simgrasp.policies.image import DetectorPolicy, network_detector
 

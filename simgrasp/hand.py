@@ -1,0 +1,36 @@
+"""The Franka Hand's geometry: the one home of its dimensions (no simulator needed to read them).
+
+Every number is read off ``assets/panda/hand_body.xml`` (the MJCF the cell and
+the dataset generator load; ``tests/test_cell_gripper.py`` checks them against
+the compiled model) or the Franka Hand's product data sheet:
+
+* ``MAX_WIDTH`` = 0.08 m: the maximum opening (data sheet: 80 mm stroke); the
+  gripper servo's control range;
+* ``PAD_LENGTH`` = 17 mm: a pad's size along the jaw (the pad boxes'
+  half-size 0.0085 m), the jaw size of simgrasp's labels;
+* ``FINGER_WIDTH`` = 21 mm: the finger body across the closing line
+  (half-size 0.0105 m);
+* ``FINGER_THICKNESS`` = 21 mm: pad inner face to the finger's outer face
+  (finger box centred 0.0145 m out, half-size 0.0065 m);
+* ``FINGERTIP_BELOW_TCP`` = 9 mm: the finger frames sit 0.0584 m past the
+  flange and reach 0.054 m further, the TCP site is 0.1034 m past it;
+* ``DEFAULT_GRASP_FORCE`` = 40 N and ``GRASP_FORCE_RANGE`` = 30-70 N: the
+  Franka Hand's continuous grasp force is 70 N (140 N is a short-term maximum,
+  Franka Emika, "Franka Hand" product data sheet); its force control is not
+  reliable below about 30 N (franka_ros ``grasp`` documentation; libfranka
+  ``Gripper::grasp``), so 30 N is the smallest force we allow; 40 N is a
+  common default in grasping code for the hand (e.g. franka_ros examples).
+
+The TCP offset itself is the arm's (:data:`simgrasp.robot.kinematics.TCP_OFFSET`),
+the force model the gripper servo's (:mod:`simgrasp.gripper`).
+"""
+from __future__ import annotations
+
+MAX_WIDTH = 0.08
+PAD_LENGTH = 0.017
+FINGER_WIDTH = 0.021
+FINGER_THICKNESS = 0.021
+FINGERTIP_BELOW_TCP = 0.009
+#: Grasp force F_max (N) of a trial unless told otherwise, and the range a user may choose.
+DEFAULT_GRASP_FORCE = 40.0
+GRASP_FORCE_RANGE = (30.0, 70.0)
