@@ -32,7 +32,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--ik", type=int, default=2000, help="IK solves to time")
     args = ap.parse_args(argv)
 
-    from simgrasp.objects.placement import place_single
+    from simgrasp.cell.placement import place_single
     from simgrasp.objects.primitives import box
     from simgrasp.policies.oracle import OracleConfig, oracle_grasps
     from simgrasp.robot import HOME, Q_MAX, Q_MIN, fk, ik

@@ -2,7 +2,7 @@
 
     nice -n 10 python benchmarks/bench_objects.py [--dumps 5] [--imports] [--json]
 
-* dump: wall time of :func:`simgrasp.objects.placement.dump_clutter` on 15
+* dump: wall time of :func:`simgrasp.cell.placement.dump_clutter` on 15
   household50 objects (spawn, fall into the box, settle, box removed, settle
   again), one core, per seed; the cell's construction is timed separately.
 * import: wall time of ``import_mesh`` on meshes written here (mug with a
@@ -28,8 +28,8 @@ import numpy as np  # noqa: E402
 
 
 def bench_dumps(n: int, n_objects: int = 15) -> list[dict]:
+    from simgrasp.cell.placement import dump_clutter
     from simgrasp.objects.library import load_object_set
-    from simgrasp.objects.placement import dump_clutter
     from simgrasp.simulation import Cell
 
     objs = load_object_set("household50")

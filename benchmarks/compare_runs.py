@@ -13,7 +13,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from simgrasp.bench.runner import read_results  # noqa: E402
+from simgrasp.runner import read_results  # noqa: E402
 
 #: Fields that measure the machine, not the trial.
 VOLATILE = {"wall_time", "plan_time", "execute_time", "dump_wall_time", "cpu_time", "timing"}

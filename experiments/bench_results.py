@@ -50,7 +50,7 @@ def export(run: Path, dest: Path) -> None:
 
 def write_index(results: Path) -> Path:
     """experiments/results/bench.md: one line per exported benchmark run, from its own files."""
-    from simgrasp.commands.bench import headline
+    from simgrasp.bench.report import headline
 
     lines = ["# Benchmark results (simulation)", "",
              "Regenerate with `python experiments/bench_results.py NAME ...` (names: experiments/configs/bench.json). "

@@ -169,7 +169,7 @@ def quickstart(name: str = "single-edinet") -> str:
     """What the default run prints (its headline tables) and one of its grasp pictures, from the committed run."""
     import re
 
-    from simgrasp.commands.bench import headline, headline_tables
+    from simgrasp.bench.report import headline, headline_tables
 
     s, c = _load(name)
     out = [QS_START, ""]

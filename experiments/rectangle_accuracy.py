@@ -20,11 +20,11 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from simgrasp.datagen.sgt import sgt_checkpoint  # noqa: E402
 from simgrasp.grasp.metric import THRESHOLDS  # noqa: E402
 from simgrasp.nets.checkpoint import load_checkpoint  # noqa: E402
 from simgrasp.nets.evaluate import SPLIT_LABEL, evaluate_checkpoint, model_label  # noqa: E402
 from simgrasp.nets.latency import run_latency  # noqa: E402
-from simgrasp.nets.sgt import sgt_checkpoint  # noqa: E402
 
 #: The shipped models, in the order of the paper's tables, with the policy name that uses each.
 SHIPPED = [

@@ -1,4 +1,5 @@
-"""User-facing errors: the CLI prints them as one line, never a traceback."""
+"""The project's exceptions: user-facing ones (the CLI prints them as one line, never a traceback) and the
+physics' own, here so that any layer can raise or catch them without importing the simulator."""
 
 
 class SimgraspError(Exception):
@@ -11,3 +12,7 @@ class PolicyError(Exception):
     Not bad input to the command: the trial is recorded with status ``policy_error``
     and the run goes on.
     """
+
+
+class SimulationError(RuntimeError):
+    """NaN or instability in the physics (caught by :meth:`simgrasp.simulation.Cell.execute`)."""

@@ -14,6 +14,10 @@ the compiled model) or the Franka Hand's product data sheet:
   (finger box centred 0.0145 m out, half-size 0.0065 m);
 * ``FINGERTIP_BELOW_TCP`` = 9 mm: the finger frames sit 0.0584 m past the
   flange and reach 0.054 m further, the TCP site is 0.1034 m past it;
+* ``MIN_TCP_HEIGHT`` = 11 mm: the lowest TCP height above the table a grasp
+  is executed at, so that the fingertips stay 2 mm above it (the oracle plans
+  no lower; an image grasp the depth puts lower is raised to it, as a real
+  cell's controller would: the table height is part of its calibration);
 * ``DEFAULT_GRASP_FORCE`` = 40 N and ``GRASP_FORCE_RANGE`` = 30-70 N: the
   Franka Hand's continuous grasp force is 70 N (140 N is a short-term maximum,
   Franka Emika, "Franka Hand" product data sheet); its force control is not
@@ -31,6 +35,7 @@ PAD_LENGTH = 0.017
 FINGER_WIDTH = 0.021
 FINGER_THICKNESS = 0.021
 FINGERTIP_BELOW_TCP = 0.009
+MIN_TCP_HEIGHT = round(FINGERTIP_BELOW_TCP + 0.002, 6)  # 0.011 m: fingertips 2 mm above the table
 #: Grasp force F_max (N) of a trial unless told otherwise, and the range a user may choose.
 DEFAULT_GRASP_FORCE = 40.0
 GRASP_FORCE_RANGE = (30.0, 70.0)

@@ -7,6 +7,7 @@ from typing import Any
 import numpy as np
 
 from simgrasp.camera import CameraModel
+from simgrasp.hand import MIN_TCP_HEIGHT
 
 
 @dataclass
@@ -60,7 +61,5 @@ def plan(policy: Any, obs: Observation, cell: Any, sensor: Any = None) -> list:
     oracle) has its grasps moved by the sensor's calibration error, as an image policy's are."""
     grasps = policy.plan(obs, cell)
     if sensor is not None and grasps and getattr(policy, "reads_ground_truth", False):
-        from simgrasp.policies.image import MIN_TCP_HEIGHT
-
         grasps = sensor.ground_truth_grasps(grasps, cell.camera(), obs, cell.workspace.table_z + MIN_TCP_HEIGHT)
     return grasps

@@ -45,6 +45,7 @@ from simgrasp.camera import CameraModel
 from simgrasp.cell import rules
 from simgrasp.cell.contacts import ContactMonitor, ContactTable
 from simgrasp.cell.deform import StrainMonitor
+from simgrasp.errors import SimulationError
 from simgrasp.grasp.grasp import WorldGrasp
 from simgrasp.motion import move_steps, path_trajectory, plan_grasp
 from simgrasp.objects.mjcf import flex_id, part_vertices
@@ -88,10 +89,6 @@ def _joint_addresses(m: mujoco.MjModel, bodies: np.ndarray, table: np.ndarray) -
     """``table`` (jnt_qposadr or jnt_dofadr) of every joint of ``bodies`` (slide joints: one each)."""
     return np.array([table[j] for b in bodies for j in range(m.body_jntadr[b], m.body_jntadr[b] + m.body_jntnum[b])],
                     int)
-
-
-class SimulationError(RuntimeError):
-    """NaN or instability in the physics (caught by :meth:`Cell.execute`)."""
 
 
 class Cell:

@@ -48,9 +48,9 @@ def run_trial(obj: ObjectSpec, seed: int, policy="oracle", mu: float = DEFAULT_M
     (seeded by ``seed``), as in the benchmark; None = the perfect render.  A ``cell``
     passed in must have been made for the sensor's camera (:func:`simgrasp.sensors.make_cell`).
     """
-    from simgrasp.objects.placement import place_single
+    from simgrasp.cell.placement import place_single
+    from simgrasp.errors import SimulationError
     from simgrasp.observation import perceive, plan
-    from simgrasp.simulation import SimulationError
 
     t0 = time.perf_counter()
     pol = make_policy(policy, mu)

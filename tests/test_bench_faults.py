@@ -16,8 +16,8 @@ from pathlib import Path
 
 import pytest
 
-from simgrasp.bench.runner import TrialSpec, read_results, run_trials
 from simgrasp.cli import main
+from simgrasp.runner import TrialSpec, read_results, run_trials
 
 # --- the runner alone (no simulation) ---------------------------------------------------------
 
@@ -139,7 +139,7 @@ def test_policy_errors_are_recorded_shown_and_reported(tmp_path, capsys):
     assert [r["object"] for r in recs] == ["box", "cylinder", "sphere"] * 2
     assert not any(r.get("sim_error") for r in recs)  # not a simulation error any more
     # The detector counts its calls; a worker runs an object's poses one after another
-    # (simgrasp.bench.schedule), so call i is the i-th trial in that order, not in spec order.
+    # (simgrasp.runner.schedule), so call i is the i-th trial in that order, not in spec order.
     by_id = {r["id"]: r["error"] for r in recs}
     msgs = [by_id[f"{o}-p{p:02d}"] for o in ("box", "cylinder", "sphere") for p in (0, 1)]
     assert msgs[0] == "RuntimeError: detector exploded"

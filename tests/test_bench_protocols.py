@@ -9,8 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from simgrasp.bench.runner import read_results
 from simgrasp.cli import main
+from simgrasp.runner import read_results
 
 VOLATILE = {"wall_time", "plan_time", "execute_time", "dump_wall_time"}
 

@@ -11,8 +11,8 @@ import pytest
 
 ray = pytest.importorskip("ray", reason="Ray is not installed (pip install 'simgrasp[ray]')")
 
-from simgrasp.bench.runner import read_results, run_trials  # noqa: E402
 from simgrasp.cli import main  # noqa: E402
+from simgrasp.runner import read_results, run_trials  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 VOLATILE = {"wall_time", "plan_time", "execute_time", "dump_wall_time", "cpu_time", "timing"}

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from simgrasp.bench.replay import differences, outcome_view, replay
-from simgrasp.bench.runner import read_results
 from simgrasp.bench.summary import kind
 from simgrasp.cli import main
+from simgrasp.runner import read_results
 
 # With the oracle at seed 0: the AA battery is lifted, the bowl slips out of a squeeze that held it,
 # a box of brittle material (cracks at 35 N, under the default 40 N grasp) is damaged.  Measured with

@@ -1,7 +1,7 @@
 """The trial runner: resumable, order-independent, crash-tolerant."""
 import json
 
-from simgrasp.bench.runner import TrialSpec, derive_seed, read_results, run_trials
+from simgrasp.runner import TrialSpec, derive_seed, read_results, run_trials
 
 
 def _square(spec: TrialSpec) -> dict:
@@ -59,7 +59,7 @@ def test_crashing_trial_is_recorded_not_fatal(tmp_path):
 
 
 def test_a_worker_keeps_to_one_group_then_takes_a_fresh_one():
-    from simgrasp.bench.schedule import GroupQueue, grouped_order
+    from simgrasp.runner.schedule import GroupQueue, grouped_order
 
     specs = [TrialSpec(f"{o}-p{p}", p, group=o) for p in range(3) for o in "abc"]  # round robin, as single.specs
     assert [s.id for s in grouped_order(specs)] == ["a-p0", "a-p1", "a-p2", "b-p0", "b-p1", "b-p2",

@@ -98,7 +98,7 @@ def test_labels_convert_back_to_the_verified_grasps(one_worker):
     """The benchmark's own image -> world conversion of a label gives the grasp the physics verified."""
     from simgrasp.grasp.rect import angle_diff, rect_to_grasp
     from simgrasp.grasp.world import to_world
-    from simgrasp.policies.image import MIN_TCP_HEIGHT
+    from simgrasp.hand import MIN_TCP_HEIGHT
 
     reader = JacquardReader(one_worker)
     checked = 0

@@ -12,6 +12,7 @@ from simgrasp.data import open_reader
 from simgrasp.data.dataset import GraspDataset
 from simgrasp.data.preprocess import PreprocessConfig
 from simgrasp.data.sample import Sample
+from simgrasp.data.splits import dataset_split
 from simgrasp.data.writer import write_sample
 from simgrasp.errors import SimgraspError
 from simgrasp.grasp.metric import max_iou
@@ -20,7 +21,7 @@ from simgrasp.nets.checkpoint import load_checkpoint
 from simgrasp.nets.detector import Detector
 from simgrasp.nets.evaluate import evaluate_checkpoint, evaluate_net
 from simgrasp.nets.registry import build_model
-from simgrasp.nets.train import TrainConfig, dataset_split, train
+from simgrasp.nets.train import TrainConfig, train
 
 torch.set_num_threads(1)
 SIZE = 64  # network input; the source frames are H x W = 80 x 96, so preprocessing crops and scales

@@ -110,7 +110,7 @@ def test_every_object_rests_alone_within_2s(objects):
     """Each object, placed alone at a seeded pose, is at rest within 2 s and then stays put."""
     import mujoco
 
-    from simgrasp.objects.placement import place_single
+    from simgrasp.cell.placement import place_single
     from simgrasp.simulation import Cell
 
     cell = Cell(objects)  # one model; the others stay parked while one is on the table

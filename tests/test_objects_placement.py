@@ -6,8 +6,8 @@ import json
 import numpy as np
 import pytest
 
+from simgrasp.cell.placement import dump_clutter, place_single
 from simgrasp.objects.library import load_object_set
-from simgrasp.objects.placement import dump_clutter, place_single
 
 
 @pytest.fixture(scope="module")

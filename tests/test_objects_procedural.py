@@ -53,7 +53,7 @@ def test_disjoint_from_household_and_trainable():
 
 
 def test_procedural_object_rests_in_cell():
-    from simgrasp.objects.placement import place_single
+    from simgrasp.cell.placement import place_single
     from simgrasp.simulation import Cell
 
     objs = procedural.sample(5, 6)

@@ -8,11 +8,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from simgrasp.bench.runner import read_results
 from simgrasp.cli import main
 from simgrasp.errors import SimgraspError
 from simgrasp.plugin import DetectorCamera, as_detector, call_style
 from simgrasp.policies.registry import parse_policy_args, resolve_policy
+from simgrasp.runner import read_results
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 HB = f"{EXAMPLES / 'my_detector.py'}:HeightBlobs"
@@ -78,8 +78,8 @@ def test_settings_are_checked_against_the_constructor(tmp_path):
 
 @pytest.fixture(scope="module")
 def cell():
+    from simgrasp.cell.placement import place_single
     from simgrasp.objects.library import find_object
-    from simgrasp.objects.placement import place_single
     from simgrasp.simulation import Cell
 
     c = Cell([find_object("box")])

@@ -249,7 +249,7 @@ def test_bad_sensor_flags_give_one_line_errors(flag, words, capsys, tmp_path):
 
 
 def _records(run):
-    from simgrasp.bench.runner import read_results
+    from simgrasp.runner import read_results
 
     vol = {"wall_time", "plan_time", "execute_time"}
     return [{k: v for k, v in r.items() if k not in vol} for r in read_results(Path(run) / "trials.jsonl").values()]

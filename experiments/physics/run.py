@@ -28,10 +28,10 @@ import numpy as np  # noqa: E402
 
 import simgrasp  # noqa: E402,F401
 from simgrasp import gripper  # noqa: E402
+from simgrasp.cell.placement import place_single  # noqa: E402
 from simgrasp.grasp.grasp import WorldGrasp  # noqa: E402
+from simgrasp.hand import MIN_TCP_HEIGHT  # noqa: E402
 from simgrasp.objects.household import load_household50  # noqa: E402
-from simgrasp.objects.placement import place_single  # noqa: E402
-from simgrasp.policies.oracle import OracleConfig  # noqa: E402
 from simgrasp.simulation import Cell, CellConfig  # noqa: E402
 from simgrasp.trial import run_trial  # noqa: E402
 
@@ -61,7 +61,7 @@ def _across(cell: Cell, name: str, mu: float) -> tuple[WorldGrasp, float]:
     v = cell.object_vertices_world(name)
     table = cell.workspace.table_z
     # pads centred 25 mm below the top (the palm must stay above it), not below the hand's lowest TCP
-    z = max(table + OracleConfig.min_tcp_height, v[:, 2].max() - 0.025)
+    z = max(table + MIN_TCP_HEIGHT, v[:, 2].max() - 0.025)
     band = v[np.abs(v[:, 2] - z) < 0.01]
     band = band if len(band) >= 3 else v
     best = None

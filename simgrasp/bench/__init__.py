@@ -1,6 +1,5 @@
 """Benchmark protocols: the paper's experiments replayed in simulation (issue 7).
 
-* :mod:`.runner`    resumable, worker-count-independent execution of TrialSpecs;
 * :mod:`.single`    single objects at seeded poses (paper 8.1, table 5);
 * :mod:`.clutter`   clutter removal from dumped piles (paper 8.2, table 6);
 * :mod:`.mu_sweep`  w_c = mu * w_o for mu in 0.1..0.5 (paper 7.1);
@@ -14,5 +13,7 @@
 
 The command line is ``simgrasp bench single|clutter|mu-sweep|report``
 (:mod:`simgrasp.commands.bench`); policies come from
-:mod:`simgrasp.policies.registry`.
+:mod:`simgrasp.policies.registry`; the trials run through :mod:`simgrasp.runner`
+(resumable, worker-count-independent execution of TrialSpecs), which the
+dataset generator shares.
 """

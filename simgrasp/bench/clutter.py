@@ -23,8 +23,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from simgrasp.bench.common import WorkerContext, attempt, context, guarded
-from simgrasp.bench.runner import TrialSpec, derive_seed
 from simgrasp.errors import SimgraspError
+from simgrasp.runner import TrialSpec, derive_seed
 
 if TYPE_CHECKING:
     from simgrasp.bench.protocol import RunOptions
@@ -64,7 +64,7 @@ def run_episode(spec: TrialSpec, ctx: WorkerContext | None = None) -> dict:
 
 def _episode(spec: TrialSpec, ctx: WorkerContext | None = None) -> dict:
     from simgrasp.bench.world import clear_after_grasp, clutter_scene
-    from simgrasp.simulation import SimulationError
+    from simgrasp.errors import SimulationError
 
     p = spec.params
     ctx = ctx or context(p["context"])

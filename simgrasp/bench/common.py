@@ -20,8 +20,8 @@ from typing import Any
 
 import numpy as np
 
-from simgrasp.bench.runner import derive_seed
 from simgrasp.errors import PolicyError, SimgraspError
+from simgrasp.runner import derive_seed
 
 #: Share of trials whose observation and grasp are kept for pictures (successes, failures).
 PICTURE_RATE_SUCCESS = 0.04

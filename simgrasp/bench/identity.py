@@ -11,8 +11,10 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
+import subprocess
 from collections.abc import Iterable
 from importlib import metadata
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -73,10 +75,32 @@ def objects_digest(objects: Iterable[Any]) -> str:
     return h.hexdigest()
 
 
+def folder_digest(folder: Path) -> str:
+    """sha256 over an object folder's files (names and bytes): a resumed run must see the same objects."""
+    h = hashlib.sha256()
+    for f in sorted(p for p in folder.rglob("*") if p.is_file()):
+        h.update(str(f.relative_to(folder)).encode() + b"\0" + f.read_bytes())
+    return h.hexdigest()
+
+
+def git_commit() -> str | None:
+    """The checkout's commit (with ``-dirty`` when tracked files changed), or None outside git."""
+    import simgrasp
+
+    try:
+        rev = subprocess.run(["git", "rev-parse", "HEAD"], cwd=simgrasp.ROOT, capture_output=True, text=True, timeout=10)
+        if rev.returncode != 0:
+            return None
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=simgrasp.ROOT,
+                               capture_output=True, text=True, timeout=10)
+        return rev.stdout.strip() + ("-dirty" if dirty.stdout.strip() else "")
+    except (OSError, subprocess.SubprocessError):
+        return None
+
+
 def run_identity(policy: Any, objects: Iterable[Any]) -> dict:
     """The identity of a run of ``policy`` (a PolicySpec) on ``objects`` with this installation."""
     import simgrasp
-    from simgrasp.bench.runfolder import git_commit
     from simgrasp.policies.registry import policy_sources, settings_files
 
     return {

@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from simgrasp.bench import single
-from simgrasp.bench.runner import TrialSpec
+from simgrasp.runner import TrialSpec
 
 if TYPE_CHECKING:
     from simgrasp.bench.protocol import RunOptions

@@ -8,9 +8,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from simgrasp.bench import runfolder
-from simgrasp.bench.runner import TrialSpec, read_results, run_trials
 from simgrasp.bench.summary import SUMMARIZERS
 from simgrasp.limits import DEFAULT_TRIAL_TIMEOUT_S
+from simgrasp.runner import TrialSpec, read_results, run_trials
 
 #: Mean wall time of one trial in a worker (s), for the plan printed before a run: the slowest
 #: means of experiments/results/*/timing.json (single-oracle 0.82 s, clutter-oracle-fixed 25 s
@@ -31,7 +31,7 @@ class RunOptions:
     restart: bool = False
     identity: dict | None = None
     videos: int | None = None  # films of example trials in the report (None: the report's bound)
-    backend: str = "local"  # local processes or a Ray cluster (simgrasp.bench.runner.BACKENDS)
+    backend: str = "local"  # local processes or a Ray cluster (simgrasp.runner.BACKENDS)
     ray_address: str | None = None  # an existing Ray cluster to join (None: start a local one)
 
 
@@ -51,7 +51,11 @@ def plan(protocol: str, todo: int, workers: int) -> str | None:
 
 def execute(run: dict, specs: list[TrialSpec], fn: Callable[[TrialSpec], dict], out_dir: Path, opts: RunOptions,
             score: Callable[[dict], tuple[int, int]] | None = None) -> dict:
-    """Run ``specs`` into ``out_dir``; write summary.json, timing.json, report.md and .html; return the summary."""
+    """Run ``specs`` into ``out_dir``; write summary.json and timing.json; return the summary.
+
+    The report (report.md and .html, plots, pictures, videos) is the command's next step
+    (:func:`simgrasp.bench.report.write_report`): it replays trials, so it sits above the protocols.
+    """
     out_dir = runfolder.prepare(out_dir, run, opts.command, identity=opts.identity, restart=opts.restart)
     ids = {s.id for s in specs}
     kept = len(ids & set(read_results(out_dir / runfolder.TRIALS)))
@@ -79,7 +83,4 @@ def execute(run: dict, specs: list[TrialSpec], fn: Callable[[TrialSpec], dict], 
         "note": "wall time of the last invocation only (a resumed run counts only what it ran)",
     }
     runfolder.write_json(out_dir / runfolder.TIMING, timing)
-    from simgrasp.bench.report import write_report
-
-    write_report(out_dir, videos=opts.videos)
     return summary

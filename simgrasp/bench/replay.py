@@ -25,9 +25,10 @@ from typing import Any
 import numpy as np
 
 from simgrasp.bench import runfolder
-from simgrasp.bench.runner import TrialSpec, read_results
+from simgrasp.bench.identity import folder_digest
 from simgrasp.errors import SimgraspError
 from simgrasp.grasp.grasp import WorldGrasp
+from simgrasp.runner import TrialSpec, read_results
 
 #: Record fields that are not outcomes (timings, file names, bookkeeping): never compared.
 NOT_OUTCOME = frozenset({"wall_time", "execute_time", "plan_time", "n_candidates", "picture", "dump_wall_time",
@@ -199,9 +200,7 @@ def replay(run_dir: Path, trial_id: str, on_plan: PlanHook | None = None, object
         raise SimgraspError(f"trial {trial_id}: recorded seed {rec['seed']} is not the seed the run config gives "
                             f"({spec.seed}); the record does not belong to this config")
     if run.get("objects_sha256"):
-        from simgrasp.commands.bench import _folder_digest
-
-        if _folder_digest(Path(run["objects"])) != run["objects_sha256"]:
+        if folder_digest(Path(run["objects"])) != run["objects_sha256"]:
             raise SimgraspError(f"the object folder {run['objects']} changed since the run: its trials cannot be "
                                 f"replayed")
     if objects is None:

@@ -10,9 +10,9 @@ from pathlib import Path
 
 from simgrasp.bench import paper, plots, runfolder
 from simgrasp.bench.pictures import render_picture
-from simgrasp.bench.runner import read_results
 from simgrasp.bench.summary import kind
 from simgrasp.errors import SimgraspError
+from simgrasp.runner import read_results
 
 #: Pictures shown in a report: failures first, then successes.
 MAX_FAILURE_PICTURES = 3
@@ -240,7 +240,7 @@ def _errors(s: dict) -> list[str]:
 def check_versions(cfg: dict, what: str) -> None:
     """Warn when the installed mujoco is not the one the run was simulated with."""
     from simgrasp.bench.identity import package_version
-    from simgrasp.bench.runner import warn
+    from simgrasp.runner import warn
 
     made = (cfg.get("identity") or {}).get("mujoco") or cfg.get("provenance", {}).get("versions", {}).get("mujoco")
     now = package_version("mujoco")
@@ -315,3 +315,23 @@ def write_report(run_dir: Path, videos: int | None = None) -> Path:
     out.write_text(md)
     write_html(md, run_dir / runfolder.REPORT_HTML, lines[0].lstrip("# "))
     return out
+
+
+def headline_tables(report: str) -> str:
+    """The report's first two sections (the paper-shaped table and the overall outcomes), for the terminal."""
+    parts = report.split("\n## ")
+    return "\n".join("## " + p.strip() + "\n" for p in parts[1:3])
+
+
+def headline(s: dict) -> str:
+    """One line of the main number(s) of a summary."""
+    if s["protocol"] == "single":
+        t = s["total"]
+        return f"single: {t['success']}/{t['trials']} grasps succeeded ({100.0 * (t['success_rate'] or 0):.1f}%)"
+    if s["protocol"] == "clutter":
+        t = s["total"]
+        return (f"clutter: grasp success {t['successes']}/{t['attempts']} "
+                f"({100.0 * (t['grasp_success_rate'] or 0):.1f}%), declutter {t['removed']}/{t['n_objects']} "
+                f"({100.0 * (t['declutter_rate'] or 0):.1f}%)")
+    return "mu-sweep: " + ", ".join(f"mu {m}: {c['success']}/{c['trials']}" for m, c in
+                                    sorted(s["per_mu"].items(), key=lambda kv: float(kv[0])))

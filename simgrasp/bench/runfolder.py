@@ -16,11 +16,11 @@ import json
 import os
 import platform
 import shlex
-import subprocess
 import sys
 from pathlib import Path
 from typing import Any
 
+from simgrasp.bench.identity import changes, git_commit
 from simgrasp.errors import SimgraspError
 
 CONFIG = "config.json"
@@ -46,21 +46,6 @@ def read_json(path: Path) -> Any:
         raise SimgraspError(f"not found: {path}") from None
     except json.JSONDecodeError as exc:
         raise SimgraspError(f"{path} is not valid JSON: {exc}") from None
-
-
-def git_commit() -> str | None:
-    """The checkout's commit (with ``-dirty`` when tracked files changed), or None outside git."""
-    import simgrasp
-
-    try:
-        rev = subprocess.run(["git", "rev-parse", "HEAD"], cwd=simgrasp.ROOT, capture_output=True, text=True, timeout=10)
-        if rev.returncode != 0:
-            return None
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=simgrasp.ROOT,
-                               capture_output=True, text=True, timeout=10)
-        return rev.stdout.strip() + ("-dirty" if dirty.stdout.strip() else "")
-    except (OSError, subprocess.SubprocessError):
-        return None
 
 
 def provenance(command: list[str]) -> dict:
@@ -123,8 +108,6 @@ def prepare(out_dir: Path, run: dict, command: list[str], identity: dict | None 
     are unchanged; otherwise the refusal names what changed.  ``restart``
     discards the folder's results and starts again.
     """
-    from simgrasp.bench.identity import changes
-
     out_dir = Path(out_dir)
     cfg_path = out_dir / CONFIG
     prov = provenance(command)

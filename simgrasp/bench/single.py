@@ -14,8 +14,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from simgrasp.bench.common import WorkerContext, attempt, context, guarded, safe_name
-from simgrasp.bench.runner import TrialSpec, derive_seed
 from simgrasp.errors import SimgraspError
+from simgrasp.runner import TrialSpec, derive_seed
 
 if TYPE_CHECKING:
     from simgrasp.bench.protocol import RunOptions

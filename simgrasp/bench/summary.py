@@ -9,7 +9,7 @@ from __future__ import annotations
 from collections import defaultdict
 from collections.abc import Iterable
 
-from simgrasp.bench.runner import ERROR_STATUSES
+from simgrasp.runner import ERROR_STATUSES
 
 #: Outcome flags counted for every grasp attempt (``no_grasp``: the policy found none).
 FLAGS = ("success", "collision", "table_contact", "drop", "damage", "ik_failure", "sim_error", "no_grasp",

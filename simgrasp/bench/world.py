@@ -26,7 +26,7 @@ def _cell(ctx: Any, key: str, objects: list) -> Any:
 
 def single_object_scene(ctx: Any, obj: Any, rng: np.random.Generator) -> Any:
     """A reset cell with ``obj`` alone at a seeded stable pose in the workspace, settled."""
-    from simgrasp.objects.placement import place_single
+    from simgrasp.cell.placement import place_single
 
     cell = _cell(ctx, obj.name, [obj])
     cell.reset()
@@ -36,7 +36,7 @@ def single_object_scene(ctx: Any, obj: Any, rng: np.random.Generator) -> Any:
 
 def clutter_scene(ctx: Any, objects: list, seed: int) -> tuple[Any, dict]:
     """A fresh cell with ``objects`` dumped from a box; returns (cell, dump report with ``in_workspace``)."""
-    from simgrasp.objects.placement import dump_clutter
+    from simgrasp.cell.placement import dump_clutter
     from simgrasp.sensors import make_cell
 
     for c in list(ctx.cells):

@@ -17,7 +17,7 @@ def backend_of(args: argparse.Namespace) -> tuple[str, str | None]:
     """(backend, ray address); an address implies Ray, and Ray must be importable (one-line error)."""
     backend = "ray" if args.ray_address else args.backend
     if backend == "ray":
-        from simgrasp.bench.ray_backend import import_ray
+        from simgrasp.runner.ray_backend import import_ray
 
         import_ray()
     return backend, args.ray_address

@@ -137,16 +137,6 @@ def _mus(text: str) -> list[float]:
     return mus
 
 
-def _folder_digest(folder: Path) -> str:
-    """sha256 over an object folder's files (names and bytes): a resumed run must see the same objects."""
-    import hashlib
-
-    h = hashlib.sha256()
-    for f in sorted(p for p in folder.rglob("*") if p.is_file()):
-        h.update(str(f.relative_to(folder)).encode() + b"\0" + f.read_bytes())
-    return h.hexdigest()
-
-
 def build(args: argparse.Namespace) -> tuple[dict, dict, Path, list[str], dict]:
     """Validate the arguments; return (run config, worker context, run folder, canonical command, identity).
 
@@ -156,7 +146,7 @@ def build(args: argparse.Namespace) -> tuple[dict, dict, Path, list[str], dict]:
     import simgrasp
     from simgrasp.bench import clutter, mu_sweep, single
     from simgrasp.bench.common import PICTURE_RATE_FAILURE, PICTURE_RATE_SUCCESS, load_objects, safe_name
-    from simgrasp.bench.identity import run_identity
+    from simgrasp.bench.identity import folder_digest, run_identity
     from simgrasp.errors import SimgraspError
     from simgrasp.limits import MAX_WORKERS, check_count, check_seed, check_timeout
     from simgrasp.policies.base import check_width_mode
@@ -188,7 +178,7 @@ def build(args: argparse.Namespace) -> tuple[dict, dict, Path, list[str], dict]:
             raise SimgraspError(f"--objects: no such folder: {d}")
         objects = str(d.resolve())
         set_slug = safe_name(d.resolve().name)
-        digest = _folder_digest(d)
+        digest = folder_digest(d)
     else:
         objects = args.object_set or DEFAULT_SET
         set_slug = safe_name(objects)
@@ -298,6 +288,7 @@ def run(args: argparse.Namespace) -> int:
         return replay(args)
     from simgrasp.bench import clutter, mu_sweep, single
     from simgrasp.bench.protocol import RunOptions
+    from simgrasp.bench.report import headline, headline_tables, write_report
 
     if args.report_videos is not None and args.report_videos < 0:
         from simgrasp.errors import SimgraspError
@@ -314,6 +305,7 @@ def run(args: argparse.Namespace) -> int:
     module = {"single": single, "clutter": clutter, "mu-sweep": mu_sweep}[args.protocol]
     opts.videos = args.report_videos
     summary = module.run(run_cfg, ctx, out, opts)
+    write_report(out, videos=opts.videos)
     print(headline(summary))
     report = out / "report.md"
     if report.is_file():
@@ -330,8 +322,8 @@ def report_errors(summary: dict, out: Path) -> int:
     import sys
 
     from simgrasp.bench.runfolder import TRIALS
-    from simgrasp.bench.runner import read_results
     from simgrasp.bench.summary import trial_error
+    from simgrasp.runner import read_results
 
     e = summary.get("errors") or {}
     if not e.get("trials"):
@@ -348,23 +340,3 @@ def report_errors(summary: dict, out: Path) -> int:
         if tb:
             print(tb.rstrip(), file=sys.stderr)
     return 1 if e["trials"] == total else 0
-
-
-def headline_tables(report: str) -> str:
-    """The report's first two sections (the paper-shaped table and the overall outcomes), for the terminal."""
-    parts = report.split("\n## ")
-    return "\n".join("## " + p.strip() + "\n" for p in parts[1:3])
-
-
-def headline(s: dict) -> str:
-    """One line of the main number(s) of a summary."""
-    if s["protocol"] == "single":
-        t = s["total"]
-        return f"single: {t['success']}/{t['trials']} grasps succeeded ({100.0 * (t['success_rate'] or 0):.1f}%)"
-    if s["protocol"] == "clutter":
-        t = s["total"]
-        return (f"clutter: grasp success {t['successes']}/{t['attempts']} "
-                f"({100.0 * (t['grasp_success_rate'] or 0):.1f}%), declutter {t['removed']}/{t['n_objects']} "
-                f"({100.0 * (t['declutter_rate'] or 0):.1f}%)")
-    return "mu-sweep: " + ", ".join(f"mu {m}: {c['success']}/{c['trials']}" for m, c in
-                                    sorted(s["per_mu"].items(), key=lambda kv: float(kv[0])))

@@ -37,7 +37,7 @@ def run(args: argparse.Namespace) -> int:
                               batch_size=args.batch_size, threads=args.threads, jaw=args.jaw)
     sgt = None
     if args.sgt:
-        from simgrasp.nets.sgt import sgt_checkpoint
+        from simgrasp.datagen.sgt import sgt_checkpoint
 
         sgt = sgt_checkpoint(args.data, args.checkpoint, fold=args.fold, threads=args.threads)
     if args.json:

@@ -35,5 +35,14 @@ def open_reader(root: str | Path, fmt: str = "auto", **kwargs) -> GraspReader:
     raise SimgraspError(f"dataset format must be 'auto', 'jacquard' or 'cornell', got {fmt!r}")
 
 
+def open_dataset(data: str, depth: str | None = None, object_map: str | None = None) -> GraspReader:
+    """The reader of a dataset folder with the given reader options (shared by training and evaluation)."""
+    kw = {k: v for k, v in (("depth", depth), ("object_map", object_map)) if v is not None}
+    try:
+        return open_reader(data, **kw)
+    except TypeError:  # an option the detected format does not take
+        raise SimgraspError(f"{data}: this dataset format does not take the options {sorted(kw)}") from None
+
+
 __all__ = ["GraspReader", "Sample", "PreprocessConfig", "Preprocessed", "AugmentConfig",
-           "split_indices", "open_reader"]
+           "split_indices", "open_reader", "open_dataset"]

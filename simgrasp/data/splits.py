@@ -54,3 +54,8 @@ def split_indices(object_ids: Sequence[str], mode: str = "image", fractions: Seq
     else:
         raise SimgraspError(f"split mode must be 'image' or 'object', got {mode!r}")
     return {name: np.sort(p).astype(np.int64) for name, p in zip(FOLDS, parts)}
+
+
+def dataset_split(reader, mode: str, fractions: Sequence[float], seed: int) -> dict[str, np.ndarray]:
+    """The train/val/test folds of a reader (the one function training and evaluation share)."""
+    return split_indices(reader.object_ids, mode=mode, fractions=fractions, seed=seed)

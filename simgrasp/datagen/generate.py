@@ -10,7 +10,7 @@ One scene, from its own seed ``derive_seed(run seed, scene index)`` only:
    group alone (``p_single``) or a small pile of 2-5 of them.  The group is
    the scene's object id (its folder name, what object-wise splits group on),
    so no object of a test group is ever seen in training, piles included.
-2. **Placement** (:mod:`simgrasp.objects.placement`, in the benchmark's own
+2. **Placement** (:mod:`simgrasp.cell.placement`, in the benchmark's own
    :class:`~simgrasp.simulation.Cell`): a random stable pose and yaw, or the
    VGN clutter dump.
 3. **Rendering**: the settled objects in a :class:`~simgrasp.datagen.rig.Rig`
@@ -47,6 +47,7 @@ counts as done.
 """
 from __future__ import annotations
 
+import inspect
 import json
 import os
 import shutil
@@ -57,10 +58,27 @@ from typing import Any
 
 import numpy as np
 
-from simgrasp.datagen.candidates import CandidateConfig
-from simgrasp.datagen.verify import VerifyConfig
-from simgrasp.sensors.depth_noise import DepthNoise
+from simgrasp import gripper
+from simgrasp.cell import placement
+from simgrasp.data.jacquard import GRASPS_SUFFIX
+from simgrasp.data.sample import Sample
+from simgrasp.data.writer import write_depth_tiff, write_sample
+from simgrasp.datagen.candidates import CandidateConfig, contacts_at, object_hulls, ray_union, sample_candidates
+from simgrasp.datagen.rig import PlacedObject, Rig
+from simgrasp.datagen.verify import VerifyConfig, verify_grasp
+from simgrasp.errors import SimgraspError
+from simgrasp.grasp.grasp import WorldGrasp
+from simgrasp.grasp.rect import as_rects
+from simgrasp.grasp.world import to_image, to_world
+from simgrasp.hand import MAX_WIDTH, MIN_TCP_HEIGHT
+from simgrasp.objects import procedural
+from simgrasp.objects.library import load_object_set, require_trainable
+from simgrasp.policies.base import apply_width
+from simgrasp.policies.image import DetectorPolicy
+from simgrasp.runner import TrialSpec, derive_seed, run_trials
+from simgrasp.sensors.depth_noise import DepthNoise, apply_depth_noise
 from simgrasp.sensors.presets import NOISE_PRESETS, TRAINING_NOISE
+from simgrasp.simulation import Cell
 
 #: Bumped whenever a change alters the generated data for a given seed and config.
 GENERATOR_VERSION = "1"
@@ -121,11 +139,7 @@ class GenerateConfig:
 
 def benchmark_constants() -> dict:
     """The benchmark's numbers the labels depend on (recorded: a resume must see the same ones)."""
-    import inspect
 
-    from simgrasp import gripper
-    from simgrasp.grasp.world import to_world
-    from simgrasp.policies.image import MIN_TCP_HEIGHT
 
     return {"min_tcp_height": MIN_TCP_HEIGHT, "depth_offset": inspect.signature(to_world).parameters["depth_offset"].default,
             "gripper_kp": gripper.KP, "gripper_kv": gripper.KV, "max_width": gripper.MAX_WIDTH}
@@ -147,11 +161,9 @@ def _object_set(cfg: GenerateConfig) -> list | None:
         return None
     hit = _SET_CACHE.get(cfg.objects)
     if hit is None:
-        from simgrasp.objects.library import load_object_set, require_trainable
 
         hit = require_trainable(load_object_set(cfg.objects), "dataset generation")
         if len(hit) < cfg.objects_per_group:
-            from simgrasp.errors import SimgraspError
 
             raise SimgraspError(f"object set {cfg.objects!r} has {len(hit)} objects, fewer than the "
                                 f"{cfg.objects_per_group} of one object group")
@@ -174,8 +186,6 @@ def object_id(cfg: GenerateConfig, group: int) -> str:
 
 def group_objects(cfg: GenerateConfig, group: int):
     """The objects of a group (deterministic), checked trainable (household50 is refused)."""
-    from simgrasp.objects import procedural
-    from simgrasp.objects.library import require_trainable
 
     objs = _object_set(cfg)
     k = cfg.objects_per_group
@@ -215,7 +225,6 @@ def _group_cell(cfg: GenerateConfig, group: int, objs):
     context is the costly part of rendering a new model); the cell is reset
     before every scene, so results never depend on what it did before.
     """
-    from simgrasp.simulation import Cell
 
     key = (cfg.seed, cfg.objects, group)
     cell = _CELLS.get(key)
@@ -233,7 +242,6 @@ def _place_and_observe(cfg: GenerateConfig, group: int, objs, chosen: list[int],
     Returns ({body name: (pos, quat)}, {body name: ObjectSpec}, workspace,
     placement info, Observation with mask).
     """
-    from simgrasp.objects import placement
 
     cell = _group_cell(cfg, group, objs)
     cell.reset()
@@ -254,8 +262,6 @@ def _place_and_observe(cfg: GenerateConfig, group: int, objs, chosen: list[int],
 
 def _image_grasp(camera, position, yaw: float, width_open: float, jaw: float, surface_z: float):
     """The image grasp whose pixel is the visible surface above ``position`` (what to_world reads)."""
-    from simgrasp.grasp.grasp import WorldGrasp
-    from simgrasp.grasp.world import to_image
 
     top = np.array([position[0], position[1], surface_z])
     wg = WorldGrasp(position=top, yaw=float(yaw), width_open=float(width_open), width_close=float(width_open))
@@ -283,10 +289,6 @@ def _try_candidate(sc: _Scene, c, policy) -> tuple[dict, Any]:
 
     Returns the trial record and the label (an image Grasp) if it succeeded, else None.
     """
-    from simgrasp.datagen.candidates import contacts_at
-    from simgrasp.datagen.verify import verify_grasp
-    from simgrasp.gripper import MAX_WIDTH
-    from simgrasp.policies.base import apply_width
 
     cfg, cc, camera = sc.cfg, sc.cfg.candidates, sc.obs.camera
     trial: dict[str, Any] = {"target": c.target, "yaw": round(float(c.yaw), 5), "width_geom": round(c.width, 5)}
@@ -337,10 +339,6 @@ def _try_candidate(sc: _Scene, c, policy) -> tuple[dict, Any]:
 
 def _write_scene(out_dir: Path, oid: str, sid: str, sc: _Scene, labels: list, stereo, scene_doc: dict) -> None:
     """Write the scene's files into a temporary folder, then move them into ``out_dir/oid``, the record last."""
-    from simgrasp.data.jacquard import GRASPS_SUFFIX
-    from simgrasp.data.sample import Sample
-    from simgrasp.data.writer import write_depth_tiff, write_sample
-    from simgrasp.grasp.rect import as_rects
 
     tmp_root = out_dir / TMP_DIR / sid
     if tmp_root.exists():
@@ -362,11 +360,6 @@ def _write_scene(out_dir: Path, oid: str, sid: str, sc: _Scene, labels: list, st
 
 def run_scene(cfg: GenerateConfig, index: int, out_dir: Path) -> dict:
     """Generate, verify and write scene ``index``; returns its record (also in its ``_scene.json``)."""
-    from simgrasp.bench.runner import derive_seed
-    from simgrasp.datagen.candidates import object_hulls, sample_candidates
-    from simgrasp.datagen.rig import PlacedObject, Rig
-    from simgrasp.policies.image import DetectorPolicy
-    from simgrasp.sensors.depth_noise import apply_depth_noise
 
     t_start = time.perf_counter()
     cpu_start = time.process_time()  # CPU s of this process (renderer threads too): what a busy machine does not inflate
@@ -439,7 +432,6 @@ def run_scene(cfg: GenerateConfig, index: int, out_dir: Path) -> dict:
 
 def _surface_z(hulls, xy, table_z: float) -> float:
     """Height of the highest surface above (x, y): what the camera's depth sees there."""
-    from simgrasp.datagen.candidates import ray_union
 
     top = 1.0
     t, _, _, _ = ray_union(hulls, np.array([[xy[0], xy[1], top]]), np.array([[0.0, 0.0, -1.0]]))
@@ -511,8 +503,6 @@ def generate(out: str | Path, n_scenes: int, cfg: GenerateConfig, workers: int =
     Scenes already finished are skipped; a different config for the same
     folder is refused (the data would be a mix of two generators).
     """
-    from simgrasp.bench.runner import TrialSpec, derive_seed, run_trials
-    from simgrasp.errors import SimgraspError
 
     out = Path(out)
     if n_scenes < 1:

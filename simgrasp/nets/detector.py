@@ -136,6 +136,17 @@ class Detector:
         return gs, {"preprocess": t1 - t0, "forward": t2 - t1, "decode": t3 - t2, "total": t3 - t0}
 
 
+def network_detector(checkpoint: str | Path, n: int = 5) -> Callable[..., list[Grasp]]:
+    """A checkpoint's detector as a policy's ``detect(rgb, depth, camera)`` (the policy receives it:
+    :class:`simgrasp.policies.image.DetectorPolicy` knows no network), the same call users make."""
+    det = Detector.from_checkpoint(checkpoint)
+
+    def detect(rgb: np.ndarray, depth: np.ndarray, camera) -> list[Grasp]:
+        return list(det(rgb, depth, K=np.array(camera.K), n=n))
+
+    return detect
+
+
 def load_detector(spec: str, **kw) -> GraspDetectorFn:
     """A detector from a checkpoint path or ``module:function`` (a callable ``(rgb, depth, K=None, n=1)``).
 

@@ -31,8 +31,10 @@ import torch
 from torch import nn
 from torch.utils.data import DataLoader
 
+from simgrasp.data import open_dataset
 from simgrasp.data.dataset import GraspDataset
 from simgrasp.data.preprocess import PreprocessConfig
+from simgrasp.data.splits import dataset_split
 from simgrasp.errors import SimgraspError
 from simgrasp.grasp.decode import decode
 from simgrasp.grasp.grasp import Grasp
@@ -193,8 +195,6 @@ def held_out_folds(data: str, checkpoint: str, ck, fold: str = "test", split: st
     ``data`` is not the dataset it was trained on (the stored ids of the fold
     differ) or when ``split`` asks for another split mode than training used.
     """
-    from simgrasp.nets.train import dataset_split, open_dataset
-
     sp = ck.provenance.get("split")
     if not sp:
         raise SimgraspError(f"{checkpoint}: no split in its provenance; cannot tell which images training held out")

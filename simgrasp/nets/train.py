@@ -33,8 +33,11 @@ import numpy as np
 import torch
 from torch.utils.data import DataLoader
 
+from simgrasp.data import open_dataset
+from simgrasp.data.splits import dataset_split
 from simgrasp.errors import SimgraspError
 from simgrasp.nets.checkpoint import Checkpoint, load_checkpoint, save_checkpoint
+from simgrasp.nets.evaluate import evaluate_net, label_jaw_length
 from simgrasp.nets.losses import MASKS, Q_LOSSES, grasp_loss
 from simgrasp.nets.registry import ModelConfig, build_model
 
@@ -115,24 +118,6 @@ def default_depth(data: str) -> str | None:
     return None
 
 
-def open_dataset(data: str, depth: str | None = None, object_map: str | None = None):
-    """The reader of a dataset folder with the given reader options (shared by training and evaluation)."""
-    from simgrasp.data import open_reader
-
-    kw = {k: v for k, v in (("depth", depth), ("object_map", object_map)) if v is not None}
-    try:
-        return open_reader(data, **kw)
-    except TypeError:  # an option the detected format does not take
-        raise SimgraspError(f"{data}: this dataset format does not take the options {sorted(kw)}") from None
-
-
-def dataset_split(reader, mode: str, fractions, seed: int) -> dict[str, np.ndarray]:
-    """The train/val/test folds of a reader (the one function training and evaluation share)."""
-    from simgrasp.data.splits import split_indices
-
-    return split_indices(reader.object_ids, mode=mode, fractions=fractions, seed=seed)
-
-
 def _decode_defaults() -> dict:
     """The decoding settings in force now, frozen into the checkpoint so evaluation cannot drift."""
     from simgrasp.grasp.decode import decode
@@ -181,8 +166,6 @@ def train(cfg: TrainConfig, resume: bool = False, progress: bool = True, command
     """Train (or resume) a run into ``cfg.out``; returns the run folder and its log."""
     from simgrasp.data.dataset import GraspDataset
     from simgrasp.data.preprocess import PreprocessConfig
-    from simgrasp.nets.evaluate import evaluate_net, label_jaw_length
-
     if cfg.threads:
         torch.set_num_threads(int(cfg.threads))
     if cfg.depth is None:

@@ -17,14 +17,8 @@ import numpy as np
 
 from simgrasp.errors import PolicyError, SimgraspError
 from simgrasp.grasp.grasp import Grasp, WorldGrasp
+from simgrasp.hand import MIN_TCP_HEIGHT  # a grasp the depth puts lower is raised to it
 from simgrasp.policies.base import DEFAULT_MU, Policy
-from simgrasp.policies.oracle import OracleConfig
-
-#: Lowest tool-centre-point height above the table (m), the oracle's: the fingertips
-#: reach about 1 cm below the TCP.  A grasp the depth puts lower (a flat object, 2 cm
-#: under its top) is raised to this, as a real cell's controller would: the table
-#: height is part of its calibration.
-MIN_TCP_HEIGHT = OracleConfig.min_tcp_height
 
 Detect = Callable[[np.ndarray, np.ndarray, np.ndarray], Sequence[Grasp]]
 
@@ -103,14 +97,3 @@ class BrokenPolicy(Policy):
     def propose(self, obs: Any, cell: Any = None) -> list[WorldGrasp]:
         raise PolicyError(self.message)
 
-
-def network_detector(checkpoint: str, n: int = 5) -> Detect:
-    """The detector of a trained checkpoint (EDINet, GG-CNN, GR-ConvNet), the same call users make."""
-    from simgrasp.nets.detector import Detector
-
-    det = Detector.from_checkpoint(checkpoint)
-
-    def detect(rgb: np.ndarray, depth: np.ndarray, camera: Any) -> list[Grasp]:
-        return list(det(rgb, depth, K=np.array(camera.K), n=n))
-
-    return detect

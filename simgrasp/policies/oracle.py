@@ -35,7 +35,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from simgrasp.grasp.grasp import WorldGrasp
-from simgrasp.hand import FINGER_THICKNESS, FINGERTIP_BELOW_TCP, MAX_WIDTH, PAD_LENGTH
+from simgrasp.hand import FINGER_THICKNESS, FINGERTIP_BELOW_TCP, MAX_WIDTH, MIN_TCP_HEIGHT, PAD_LENGTH
 
 
 @dataclass(frozen=True)
@@ -48,7 +48,7 @@ class OracleConfig:
     clearance_ratio: float = 0.25
     min_clearance: float = 0.002
     grasp_depth: float = 0.03  # m below the top of the grasped parts
-    min_tcp_height: float = 0.011  # m above the table: fingertips 2 mm above it
+    min_tcp_height: float = MIN_TCP_HEIGHT  # m above the table (simgrasp.hand)
     # The Franka Hand (simgrasp.hand) with margins: the strip the pads sweep is the pads' half
     # length (8.5 mm) plus 2.5 mm, a finger 1 mm thicker than its 21 mm; rounded to the micrometre
     # so that the values are exactly those the committed results were computed with.

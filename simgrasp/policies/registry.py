@@ -287,9 +287,11 @@ def settings_files(spec: PolicySpec) -> dict[str, str]:
 
 def build_policy(spec: PolicySpec, mu: float = DEFAULT_MU, width: str = "adaptive") -> Policy:
     """The policy a worker runs (imports torch or the oracle only here)."""
-    from simgrasp.policies.image import DetectorPolicy, network_detector
+    from simgrasp.policies.image import DetectorPolicy
 
     if spec.kind == "network":
+        from simgrasp.nets.detector import network_detector  # torch: only in a worker that runs a network
+
         return DetectorPolicy(network_detector(spec.checkpoint), spec.name, mu=mu, width=width)
     if spec.kind == "user":
         obj = load_user_function(spec.name)

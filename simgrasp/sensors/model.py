@@ -103,7 +103,7 @@ class SensorModel:
     def observe(self, obs: Any, seed: int, calib_seed: int | None = None) -> Any:
         """What the policy sees of the rendered ``obs``: noisy depth (seed ``seed``), told camera pose
         (seed ``calib_seed``, default ``seed``).  With no noise and no error it is ``obs`` itself."""
-        from simgrasp.bench.runner import derive_seed
+        from simgrasp.runner import derive_seed
 
         changes = {}
         if self.noise is not None:

@@ -185,14 +185,14 @@ def run_trials(
         if backend == "ray" and todo:
             from contextlib import closing
 
-            from simgrasp.bench.ray_backend import supervise_ray
+            from simgrasp.runner.ray_backend import supervise_ray
 
             with closing(supervise_ray(todo, fn, run_one, max(workers, 1), trial_timeout, init_worker, outputs,
                                        ray_address)) as recs:
                 for rec in recs:
                     record(rec)
         elif not supervised or not todo:
-            from simgrasp.bench.schedule import grouped_order
+            from simgrasp.runner.schedule import grouped_order
 
             init_worker()
             for spec in grouped_order(todo):
@@ -200,7 +200,7 @@ def run_trials(
         else:
             from contextlib import closing
 
-            from simgrasp.bench.supervisor import supervise
+            from simgrasp.runner.supervisor import supervise
 
             # closing(): a failed write stops the workers now, not when the generator is collected.
             with closing(supervise(todo, fn, run_one, workers, trial_timeout, init_worker)) as recs:

@@ -4,10 +4,10 @@ import pytest
 
 from simgrasp.cli import main
 from simgrasp.data.jacquard import JacquardReader
+from simgrasp.datagen.sgt import SceneReplay
 from simgrasp.errors import SimgraspError
 from simgrasp.grasp.grasp import Grasp
 from simgrasp.grasp.rect import rect_to_grasp
-from simgrasp.nets.sgt import SceneReplay
 
 
 @pytest.fixture(scope="module")
@@ -44,7 +44,7 @@ def test_a_dataset_without_manifest_is_refused(tmp_path):
 def test_checkpoint_trials_cover_its_held_out_fold(dataset, tmp_path, capsys):
     import json
 
-    from simgrasp.nets.sgt import sgt_checkpoint
+    from simgrasp.datagen.sgt import sgt_checkpoint
 
     run = tmp_path / "run"
     assert main(["train", "--data", str(dataset), "--out", str(run), "--model", "ggcnn", "--input", "d",

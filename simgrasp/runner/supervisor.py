@@ -25,8 +25,8 @@ import time
 from collections.abc import Callable, Iterable, Iterator
 from typing import Any
 
-from simgrasp.bench.schedule import GroupQueue
 from simgrasp.errors import SimgraspError
+from simgrasp.runner.schedule import GroupQueue
 
 #: How long a worker asked to stop may take before it is killed (s).
 STOP_GRACE_S = 2.0

@@ -22,8 +22,21 @@ from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
+import torch
 
+from simgrasp.data.jacquard import DEPTH_SUFFIX
+from simgrasp.data.sample import read_depth_tiff
+from simgrasp.datagen.candidates import object_hulls, ray_union
+from simgrasp.datagen.generate import SCENE_SUFFIX, GenerateConfig, group_objects
+from simgrasp.datagen.rig import PlacedObject, Rig
+from simgrasp.datagen.verify import verify_grasp
 from simgrasp.errors import SimgraspError
+from simgrasp.grasp.rect import rect_to_grasp
+from simgrasp.nets.checkpoint import load_checkpoint
+from simgrasp.nets.detector import Detector
+from simgrasp.nets.evaluate import held_out_folds
+from simgrasp.policies.base import apply_width
+from simgrasp.policies.image import DetectorPolicy
 
 
 @dataclass
@@ -35,8 +48,6 @@ class SGTResult:
 
 
 def _generate_config(root: Path):
-    from simgrasp.datagen.generate import GenerateConfig
-
     p = root / "manifest.json"
     try:
         man = json.loads(p.read_text())
@@ -50,10 +61,6 @@ class SceneReplay:
     """A generated scene rebuilt for grasp trials: its verification rig in the pictured state."""
 
     def __init__(self, root: Path, object_id: str, scene: str, cfg=None) -> None:
-        from simgrasp.datagen.candidates import object_hulls
-        from simgrasp.datagen.generate import SCENE_SUFFIX, group_objects
-        from simgrasp.datagen.rig import PlacedObject, Rig
-
         self.cfg = cfg or _generate_config(root)
         path = root / object_id / f"{scene}{SCENE_SUFFIX}"
         try:
@@ -73,7 +80,6 @@ class SceneReplay:
 
     def target_under(self, xy) -> str | None:
         """The object whose surface is highest above (x, y), or None when the ray meets none."""
-        from simgrasp.datagen.candidates import ray_union
 
         best, best_t = None, np.inf
         o, d = np.array([[xy[0], xy[1], 1.0]]), np.array([[0.0, 0.0, -1.0]])
@@ -85,9 +91,6 @@ class SceneReplay:
 
     def try_grasp(self, g, rgb: np.ndarray, depth: np.ndarray, camera) -> dict:
         """One trial of the image grasp ``g`` (source px); returns its record (``success``, ``status``)."""
-        from simgrasp.datagen.verify import verify_grasp
-        from simgrasp.policies.base import apply_width
-        from simgrasp.policies.image import DetectorPolicy
 
         policy = DetectorPolicy(lambda *_: [g], "sgt", mu=self.cfg.verify.mu)
         obs = SimpleNamespace(rgb=rgb, depth=depth, camera=camera)
@@ -110,13 +113,7 @@ def sgt_checkpoint(data: str, checkpoint: str, fold: str = "test", threads: int 
     ``labels=True`` tries each scene's first labelled grasp instead of the
     network's (a check of the replay: labels were verified in this physics).
     """
-    import torch
 
-    from simgrasp.data.jacquard import DEPTH_SUFFIX
-    from simgrasp.data.sample import read_depth_tiff
-    from simgrasp.nets.checkpoint import load_checkpoint
-    from simgrasp.nets.detector import Detector
-    from simgrasp.nets.evaluate import held_out_folds
 
     if threads:
         torch.set_num_threads(int(threads))
@@ -137,7 +134,6 @@ def sgt_checkpoint(data: str, checkpoint: str, fold: str = "test", threads: int 
         oid, sid = s.object_id, s.sample_id
         perfect = read_depth_tiff(root / oid / f"{sid}{DEPTH_SUFFIX['perfect']}")
         if labels:
-            from simgrasp.grasp.rect import rect_to_grasp
 
             g = rect_to_grasp(s.rects[0])
         else:

@@ -28,9 +28,9 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from simgrasp.bench.schedule import GroupQueue
-from simgrasp.bench.supervisor import failure_record
 from simgrasp.errors import SimgraspError
+from simgrasp.runner.schedule import GroupQueue
+from simgrasp.runner.supervisor import failure_record
 
 
 def import_ray() -> Any:
@@ -143,7 +143,7 @@ def connect(address: str | None, workers: int) -> tuple[Any, bool]:
 
 def supervise_ray(specs: Sequence[Any], fn: Callable, run_one: Callable, workers: int, timeout: float | None,
                   init: Callable[[], None], outputs: Sequence[str] = (), address: str | None = None) -> Iterator[dict]:
-    """Like :func:`simgrasp.bench.supervisor.supervise`, on ``workers`` Ray actors; yields records as
+    """Like :func:`simgrasp.runner.supervisor.supervise`, on ``workers`` Ray actors; yields records as
     trials finish, after writing the files each trial sent back."""
     ray, started = connect(address, workers)
     Actor = ray.remote(num_cpus=1, max_restarts=0, max_concurrency=1)(TrialActor)
