@@ -20,17 +20,27 @@ everything a real cell's calibration would:
 The old form ``detect(rgb, depth, K)`` keeps working: a detector whose third
 parameter is named ``K`` (or ``k``, ``intrinsics``) gets the 3x3 matrix
 instead (:func:`call_style`).
+
+:func:`load_user_function` imports a user's ``module:NAME`` or ``file.py:NAME``:
+the one loader behind ``--policy`` and :func:`simgrasp.nets.detector.load_detector`.
 """
 from __future__ import annotations
 
+import hashlib
+import importlib
+import importlib.util
 import inspect
+import os
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from simgrasp.camera import CameraModel
+from simgrasp.errors import SimgraspError
 
 #: Names of a detector's third parameter that mean "give me the intrinsics" (the old API).
 K_NAMES = ("K", "k", "intrinsics")
@@ -129,4 +139,36 @@ def as_detector(fn: Callable) -> Callable[[np.ndarray, np.ndarray, DetectorCamer
             return fn(rgb, depth, np.array(camera.K))
 
         return detect
+    return fn
+
+
+def load_user_function(target: str, what: str = "policy") -> Callable:
+    """Import ``module:NAME`` or ``/path/file.py:NAME`` (a function or a class): the one loader of users'
+    code, for ``--policy`` and :func:`simgrasp.nets.detector.load_detector`; ``what`` names it in errors."""
+    mod_name, fn_name = target.rsplit(":", 1)
+    try:
+        if mod_name.endswith(".py"):
+            path = Path(mod_name)
+            if not path.is_file():
+                raise SimgraspError(f"{what} file not found: {path}")
+            key = f"simgrasp_user_policy_{hashlib.sha1(str(path).encode()).hexdigest()[:10]}"
+            module = sys.modules.get(key)
+            if module is None:
+                ispec = importlib.util.spec_from_file_location(key, path)
+                module = importlib.util.module_from_spec(ispec)
+                sys.modules[key] = module
+                ispec.loader.exec_module(module)
+        else:
+            if "" not in sys.path and os.getcwd() not in sys.path:
+                # `python -m` puts the working folder on the path, the console script does not;
+                # spawned workers inherit sys.path, so they find the same module.
+                sys.path.insert(0, os.getcwd())
+            module = importlib.import_module(mod_name)
+    except SimgraspError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - any import failure of user code is a bad argument
+        raise SimgraspError(f"cannot import {what} module {mod_name!r}: {type(exc).__name__}: {exc}") from None
+    fn = getattr(module, fn_name, None)
+    if not callable(fn):
+        raise SimgraspError(f"{what} {target!r}: {mod_name!r} has no function {fn_name!r} (nor a class of that name)")
     return fn

@@ -95,26 +95,3 @@ def run_trial(obj: ObjectSpec, seed: int, policy="oracle", mu: float = DEFAULT_M
                       "pose": {"pos": [float(v) for v in pos], "quat": [float(v) for v in quat]},
                       "trial_wall_time": time.perf_counter() - t0})
     return TrialResult(out, grasp, obs, (pos, quat))
-
-
-def draw_grasp(rgb: np.ndarray, camera, grasp: WorldGrasp) -> np.ndarray:
-    """The image with the grasp drawn as in the paper's fig. 7: opening w_o blue, closing w_c red."""
-    import cv2
-
-    img = np.ascontiguousarray(rgb[..., ::-1]).copy()  # BGR for cv2
-    p = np.asarray(grasp.position, float)
-    d = np.array([np.cos(grasp.yaw), np.sin(grasp.yaw), 0.0])
-    n = np.array([-d[1], d[0], 0.0])
-    jaw = 0.01  # half jaw (pad) size drawn, m
-
-    def px(q):
-        u, v, _ = camera.world_to_pixel(q)
-        return int(round(u)), int(round(v))
-
-    ho, hc = grasp.width_open / 2, grasp.width_close / 2
-    corners = [p + s * ho * d + t * jaw * n for s, t in ((1, 1), (1, -1), (-1, -1), (-1, 1))]
-    cv2.polylines(img, [np.array([px(c) for c in corners], np.int32)], True, (255, 80, 0), 2, cv2.LINE_AA)
-    cv2.line(img, px(p - hc * d), px(p + hc * d), (0, 0, 255), 2, cv2.LINE_AA)
-    for s in (-1, 1):
-        cv2.line(img, px(p + s * hc * d - jaw * n), px(p + s * hc * d + jaw * n), (0, 0, 255), 2, cv2.LINE_AA)
-    return img[..., ::-1].copy()

@@ -45,6 +45,7 @@ def test_missing_default_checkpoint_names_file_and_command(capsys, tmp_path, mon
     assert rc == 2 and len(err.splitlines()) == 1
     assert str(tmp_path / "models" / "edinet_rgbd.pt") in err
     assert "simgrasp train" in err and "--checkpoint" in err
+    assert "issue" not in err  # the project's issue numbers mean nothing to a user
 
 
 def test_report_on_a_non_run_folder(capsys, tmp_path):

@@ -148,6 +148,13 @@ def test_trial_command_json_image_and_errors(tmp_path, capsys):
 
     img = cv2.imread(str(png))
     assert img.shape == (480, 640, 3)
+    # The saved view is the camera's picture in its own colours, with the grasp drawn on it.
+    obs = run_trial(box(), seed=0).observation
+    saved = img[..., ::-1].astype(int)
+    coloured = np.ptp(obs.rgb.astype(int), axis=-1) > 30  # where swapped channels would show
+    untouched = np.all(saved == obs.rgb, axis=-1)
+    assert coloured.sum() > 1000 and untouched[coloured].mean() > 0.9, untouched[coloured].mean()
+    assert not untouched.all()  # the grasp is drawn
     assert main(["trial", "--object", "no_such_object"]) == 2
     assert main(["trial", "--policy", "no_such_policy"]) == 2
     assert main(["trial", "--mu", "1.5"]) == 2

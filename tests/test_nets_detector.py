@@ -74,7 +74,7 @@ def test_load_detector_from_checkpoint_and_module(tmp_path):
     assert callable(fn)
     with pytest.raises(SimgraspError, match="cannot import"):
         load_detector("no_such_module_xyz:f")
-    with pytest.raises(SimgraspError, match="no attribute"):
+    with pytest.raises(SimgraspError, match="has no function"):
         load_detector("simgrasp.nets.latency:nope")
     with pytest.raises(SimgraspError, match="not found"):
         load_detector(str(tmp_path / "missing.pt"))

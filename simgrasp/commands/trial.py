@@ -70,9 +70,11 @@ def run(args: argparse.Namespace) -> int:
 
     obj = find_object(args.object)
 
+    from simgrasp.bench.pictures import draw_grasp
+    from simgrasp.grasp.world import to_image
     from simgrasp.sensors import make_cell
     from simgrasp.simulation import CellConfig
-    from simgrasp.trial import draw_grasp, run_trial
+    from simgrasp.trial import run_trial
 
     cell = make_cell([obj], sensor, CellConfig(grasp_force=_grasp_force(args.grasp_force)))
     viewer = None
@@ -102,7 +104,8 @@ def run(args: argparse.Namespace) -> int:
 
         img = result.observation.rgb
         if result.grasp is not None:
-            img = draw_grasp(img, result.observation.camera, result.grasp)
+            # the benchmark's figure-5 overlay: opening w_o blue, closing w_c red
+            img = draw_grasp(img, to_image(result.grasp, result.observation.camera))
         if not cv2.imwrite(str(args.image), img[..., ::-1]):
             raise SimgraspError(f"cannot write image {args.image!r}")
     if args.json:

@@ -23,7 +23,6 @@ signature.
 """
 from __future__ import annotations
 
-import importlib
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -40,6 +39,7 @@ from simgrasp.grasp.grasp import Grasp
 from simgrasp.nets.blocks import count_parameters, fold_batchnorm
 from simgrasp.nets.checkpoint import Checkpoint, load_checkpoint
 from simgrasp.nets.registry import ModelConfig, build_model
+from simgrasp.plugin import load_user_function
 
 
 class GraspDetectorFn(Protocol):
@@ -156,16 +156,7 @@ def load_detector(spec: str, **kw) -> GraspDetectorFn:
     path = Path(spec)
     if path.suffix in (".pt", ".pth") or path.exists() or ":" not in spec:
         return Detector.from_checkpoint(path, **kw)
-    mod_name, _, attr = spec.partition(":")
-    try:
-        mod = importlib.import_module(mod_name)
-    except ImportError as exc:
-        raise SimgraspError(f"detector {spec!r}: cannot import module {mod_name!r} ({exc})") from None
-    fn: Callable | None = mod
-    for part in attr.split("."):
-        fn = getattr(fn, part, None)
-        if fn is None:
-            raise SimgraspError(f"detector {spec!r}: module {mod_name!r} has no attribute {attr!r}")
+    fn = load_user_function(spec, what="detector")
     if isinstance(fn, type):
         fn = fn()
     if not callable(fn):

@@ -33,6 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from simgrasp.errors import SimgraspError
+from simgrasp.plugin import load_user_function
 from simgrasp.policies.base import DEFAULT_MU, Policy
 
 #: Network policy name -> default checkpoint file in models/ (issue 6 ships them).
@@ -148,7 +149,7 @@ def resolve_policy(name: str, checkpoint: str | os.PathLike | None = None,
             raise SimgraspError(
                 f"missing checkpoint {path} (default for --policy {name}): make it with "
                 f"`simgrasp dataset generate --out data/sim` then `simgrasp train --data data/sim "
-                f"{_TRAIN_HINT[name]} --out {path}` (issue 6), or pass --checkpoint FILE"
+                f"{_TRAIN_HINT[name]} --out {path}`, or pass --checkpoint FILE"
             )
         path = path.resolve()
         from simgrasp.nets.checkpoint import load_checkpoint
@@ -208,37 +209,6 @@ def check_settings(obj: Callable, spec: PolicySpec) -> None:
         pass
     if "__call__" not in dir(obj):
         raise SimgraspError(f"policy {spec.name}: the class needs a __call__(rgb, depth, camera) method")
-
-
-def load_user_function(target: str) -> Callable:
-    """Import ``module:NAME`` or ``/path/file.py:NAME`` (a function or a class)."""
-    mod_name, fn_name = target.rsplit(":", 1)
-    try:
-        if mod_name.endswith(".py"):
-            path = Path(mod_name)
-            if not path.is_file():
-                raise SimgraspError(f"policy file not found: {path}")
-            key = f"simgrasp_user_policy_{hashlib.sha1(str(path).encode()).hexdigest()[:10]}"
-            module = sys.modules.get(key)
-            if module is None:
-                ispec = importlib.util.spec_from_file_location(key, path)
-                module = importlib.util.module_from_spec(ispec)
-                sys.modules[key] = module
-                ispec.loader.exec_module(module)
-        else:
-            if "" not in sys.path and os.getcwd() not in sys.path:
-                # `python -m` puts the working folder on the path, the console script does not;
-                # spawned workers inherit sys.path, so they find the same module.
-                sys.path.insert(0, os.getcwd())
-            module = importlib.import_module(mod_name)
-    except SimgraspError:
-        raise
-    except Exception as exc:  # noqa: BLE001 - any import failure of user code is a bad argument
-        raise SimgraspError(f"cannot import policy module {mod_name!r}: {type(exc).__name__}: {exc}") from None
-    fn = getattr(module, fn_name, None)
-    if not callable(fn):
-        raise SimgraspError(f"policy {target!r}: {mod_name!r} has no function {fn_name!r} (nor a class of that name)")
-    return fn
 
 
 def policy_sources(spec: PolicySpec) -> dict[str, str]:
