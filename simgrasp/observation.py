@@ -1,13 +1,14 @@
 """What the fixed RGB-D camera sees: the input of every grasp policy."""
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 
 from simgrasp.camera import CameraModel
 from simgrasp.hand import MIN_TCP_HEIGHT
+from simgrasp.plugin import DetectorCamera
 
 
 @dataclass
@@ -32,7 +33,6 @@ class Observation:
     def detector_camera(self) -> Any:
         """What a plug-in detector is told (:class:`simgrasp.plugin.DetectorCamera`): this observation's
         camera (the told pose) and workspace."""
-        from simgrasp.plugin import DetectorCamera
 
         return DetectorCamera.build(self.camera, self.workspace)
 
@@ -48,7 +48,6 @@ class Observation:
 def perceive(cell: Any, sensor: Any = None, seed: int = 0, calib_seed: int | None = None) -> Observation:
     """The observation the policy is given: the cell's render through the run's sensor model
     (:class:`simgrasp.sensors.SensorModel`; None = the perfect render)."""
-    from dataclasses import replace
 
     obs = cell.observe()
     if obs.workspace is None and getattr(cell, "workspace", None) is not None:

@@ -52,6 +52,7 @@ from simgrasp.objects.mjcf import flex_id, part_vertices
 from simgrasp.objects.spec import ObjectSpec
 from simgrasp.observation import Observation
 from simgrasp.outcome import Outcome
+from simgrasp.robot import HOME
 from simgrasp.scene import ROBOT_BASE, build_model, park_position, workspace_of
 
 ARM_JOINTS = tuple(f"joint{i}" for i in range(1, 8))
@@ -145,7 +146,6 @@ class Cell:
         self._pads = (m.site("left_pad").id, m.site("right_pad").id)
         grip.set_grasp_force(m, self.config.grasp_force)
 
-        from simgrasp.robot import HOME
 
         self.home = np.asarray(HOME, float).copy()
         self._active = np.zeros(len(self._names), bool)

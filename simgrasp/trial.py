@@ -12,11 +12,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from simgrasp.bench.facts import object_facts, snapshot
+from simgrasp.cell.placement import place_single
+from simgrasp.errors import SimulationError
 from simgrasp.grasp.grasp import WorldGrasp
 from simgrasp.objects.spec import ObjectSpec
-from simgrasp.observation import Observation
+from simgrasp.observation import Observation, perceive, plan
 from simgrasp.outcome import Outcome
 from simgrasp.policies.base import DEFAULT_MU
+from simgrasp.policies.registry import build_policy, resolve_policy
+from simgrasp.selection import DEFAULT_MAX_CANDIDATES, choose
+from simgrasp.sensors import make_cell
 
 
 @dataclass
@@ -32,7 +38,6 @@ def make_policy(policy, mu: float = DEFAULT_MU, checkpoint: str | None = None, s
     module:NAME with a plug-in class's ``settings``) or the policy itself; SimgraspError for an unknown name."""
     if not isinstance(policy, str):
         return policy
-    from simgrasp.policies.registry import build_policy, resolve_policy
 
     return build_policy(resolve_policy(policy, checkpoint, settings), mu=mu)
 
@@ -48,14 +53,10 @@ def run_trial(obj: ObjectSpec, seed: int, policy="oracle", mu: float = DEFAULT_M
     (seeded by ``seed``), as in the benchmark; None = the perfect render.  A ``cell``
     passed in must have been made for the sensor's camera (:func:`simgrasp.sensors.make_cell`).
     """
-    from simgrasp.cell.placement import place_single
-    from simgrasp.errors import SimulationError
-    from simgrasp.observation import perceive, plan
 
     t0 = time.perf_counter()
     pol = make_policy(policy, mu)
     if cell is None:
-        from simgrasp.sensors import make_cell
 
         cell = make_cell([obj], sensor)
     name = obj.name
@@ -75,8 +76,6 @@ def run_trial(obj: ObjectSpec, seed: int, policy="oracle", mu: float = DEFAULT_M
     if not grasps:
         out = Outcome(target=name, error=f"{getattr(pol, 'name', 'policy')} policy found no grasp on {name!r}")
     else:
-        from simgrasp.bench.facts import object_facts, snapshot
-        from simgrasp.selection import DEFAULT_MAX_CANDIDATES, choose
 
         choice = choose(cell, grasps, DEFAULT_MAX_CANDIDATES if max_candidates is None else max_candidates)
         grasp = choice.grasp

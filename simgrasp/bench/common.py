@@ -23,6 +23,9 @@ import numpy as np
 from simgrasp.errors import PolicyError, SimgraspError
 from simgrasp.runner import derive_seed
 
+# The simulator, sensors and policies are imported inside the functions: the CLI reaches this module
+# (through the protocols' defaults) when it starts, and a worker needs them only once it runs a trial.
+
 #: Share of trials whose observation and grasp are kept for pictures (successes, failures).
 PICTURE_RATE_SUCCESS = 0.04
 PICTURE_RATE_FAILURE = 0.30

@@ -15,8 +15,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from simgrasp.bench import runfolder
-from simgrasp.bench.common import safe_name
+from simgrasp.bench.common import load_objects, safe_name
+from simgrasp.bench.replay import outcome_view
 from simgrasp.bench.summary import KINDS, kind
+from simgrasp.bench.video import FPS, film
 from simgrasp.errors import SimgraspError
 
 VIDEOS = "videos"
@@ -94,15 +96,11 @@ def choose(records: list[dict], limit: int = MAX_VIDEOS) -> list[Example]:
 
 
 def _digest(rec: dict) -> str:
-    from simgrasp.bench.replay import outcome_view
-
     return hashlib.sha256(json.dumps(outcome_view(rec), sort_keys=True).encode()).hexdigest()[:16]
 
 
 def film_examples(run_dir: Path, records: list[dict], limit: int | None = None) -> list[Example]:
     """Choose the examples and film the ones whose film is missing or out of date; return them."""
-    from simgrasp.bench.common import load_objects
-    from simgrasp.bench.video import FPS, film
 
     limit = MAX_VIDEOS if limit is None else max(0, int(limit))
     run_dir = Path(run_dir)

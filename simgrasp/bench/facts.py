@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from simgrasp.grasp.grasp import WorldGrasp
+from simgrasp.policies.oracle import OracleConfig, _Parts
 
 
 def snapshot(cell: Any, names: list[str]) -> dict[str, dict]:
@@ -28,7 +29,6 @@ def snapshot(cell: Any, names: list[str]) -> dict[str, dict]:
 
 def _extent(parts: list[np.ndarray], grasp: WorldGrasp) -> tuple[float, float] | None:
     """(lo, hi) of the parts along the jaw line at the fingertips' height, or None."""
-    from simgrasp.policies.oracle import OracleConfig, _Parts
 
     cfg = OracleConfig()
     p = np.asarray(grasp.position, float)

@@ -24,8 +24,10 @@ from typing import Any
 
 import numpy as np
 
-from simgrasp.bench import runfolder
+from simgrasp.bench import clutter, mu_sweep, runfolder, single
+from simgrasp.bench.common import WorkerContext, load_objects
 from simgrasp.bench.identity import folder_digest
+from simgrasp.bench.summary import kind
 from simgrasp.errors import SimgraspError
 from simgrasp.grasp.grasp import WorldGrasp
 from simgrasp.runner import TrialSpec, read_results
@@ -109,7 +111,6 @@ class Replay:
 
 def describe(rec: dict) -> str:
     """A record's outcome in a few words: the kind of a grasp, the tally of a clutter episode."""
-    from simgrasp.bench.summary import kind
 
     if "attempt_log" in rec:
         return (f"{rec.get('attempts', 0)} attempts, {rec.get('successes', 0)} successes, "
@@ -167,7 +168,6 @@ def context_params(run: dict) -> dict:
 
 def _spec(run: dict, trial_id: str) -> tuple[TrialSpec, Callable]:
     """The trial's spec, rebuilt by the protocol from the run config, and its trial function."""
-    from simgrasp.bench import clutter, mu_sweep, single
 
     proto = run.get("protocol")
     ctx = context_params(run)
@@ -191,7 +191,6 @@ def replay(run_dir: Path, trial_id: str, on_plan: PlanHook | None = None, object
     ``objects``: the run's object set by name, when the caller already loaded it (a report
     replaying several trials).
     """
-    from simgrasp.bench.common import WorkerContext, load_objects
 
     cfg, rec = load(run_dir, trial_id)
     run = cfg["run"]

@@ -9,10 +9,14 @@ from __future__ import annotations
 from pathlib import Path
 
 from simgrasp.bench import paper, plots, runfolder
+from simgrasp.bench.examples import MAX_VIDEOS, film_examples
+from simgrasp.bench.html import write_html
+from simgrasp.bench.identity import package_version
 from simgrasp.bench.pictures import render_picture
 from simgrasp.bench.summary import kind
 from simgrasp.errors import SimgraspError
-from simgrasp.runner import read_results
+from simgrasp.policies.registry import PolicySpec
+from simgrasp.runner import read_results, warn
 
 #: Pictures shown in a report: failures first, then successes.
 MAX_FAILURE_PICTURES = 3
@@ -24,8 +28,6 @@ def _pct(num: int, den: int) -> str:
 
 
 def _policy_name(run: dict) -> str:
-    from simgrasp.policies.registry import PolicySpec
-
     return PolicySpec.from_dict(run["policy"]).slug
 
 
@@ -239,8 +241,6 @@ def _errors(s: dict) -> list[str]:
 
 def check_versions(cfg: dict, what: str) -> None:
     """Warn when the installed mujoco is not the one the run was simulated with."""
-    from simgrasp.bench.identity import package_version
-    from simgrasp.runner import warn
 
     made = (cfg.get("identity") or {}).get("mujoco") or cfg.get("provenance", {}).get("versions", {}).get("mujoco")
     now = package_version("mujoco")
@@ -253,7 +253,6 @@ _BUILDERS = {"single": _single, "mu-sweep": _mu_sweep, "clutter": _clutter}
 
 def _examples(run_dir: Path, records: list[dict], videos: int | None) -> list[str]:
     """The example trials' section: per outcome kind a few replayed films (and saved pictures)."""
-    from simgrasp.bench.examples import MAX_VIDEOS, film_examples
 
     exs = film_examples(run_dir, records, videos)
     if not exs:
@@ -288,7 +287,6 @@ def write_report(run_dir: Path, videos: int | None = None) -> Path:
 
     ``videos``: at most this many films (None: :data:`simgrasp.bench.examples.MAX_VIDEOS`; 0: none).
     """
-    from simgrasp.bench.html import write_html
 
     run_dir = Path(run_dir)
     if not (run_dir / runfolder.CONFIG).exists():

@@ -20,12 +20,22 @@ it, else MPEG-4 part 2), ``.gif`` and ``.webp`` (animated) through Pillow.
 """
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
+import cv2
+import mujoco
 import numpy as np
+from PIL import Image, ImageSequence
 
+from simgrasp.bench.pictures import draw_grasp
+from simgrasp.bench.replay import describe, replay
+from simgrasp.bench.summary import kind
+from simgrasp.camera import CameraModel
+from simgrasp.cell.contacts import ContactMonitor
 from simgrasp.errors import SimgraspError
+from simgrasp.grasp.world import to_image
 
 FPS = 30
 SIDE_CAMERA = "overview"
@@ -52,7 +62,6 @@ def squeeze_force(cell: Any, cache: dict) -> float:
     objects included), read on a monitor of our own so the cell's trial statistics are
     untouched.  Kept in this one function so a cell that reports its squeeze can replace it.
     """
-    from simgrasp.cell.contacts import ContactMonitor
 
     mon = cache.get("monitor")
     if mon is None:
@@ -83,15 +92,12 @@ class Sink:
             return
         self.frames_written += 1
         if self.suffix in (".gif", ".webp"):
-            from PIL import Image
-
             img = Image.fromarray(frame)
             # Quantise as it comes (a GIF needs it anyway): a third of the memory per frame.
             if self.suffix == ".gif":
                 img = img.quantize(colors=128, method=Image.Quantize.MEDIANCUT)
             self._frames.append(img)
             return
-        import cv2
 
         if self._writer is None:
             h, w = frame.shape[:2]
@@ -133,7 +139,6 @@ def _project(cam: Any, p: np.ndarray) -> tuple[int, int] | None:
 
 def _draw_world_grasp(img: np.ndarray, cam: Any, g: Any) -> None:
     """w_o (blue) and w_c (red) as segments between the jaws' positions, projected into the side view."""
-    import cv2
 
     p = np.asarray(g.position, float)
     e = np.array([np.cos(g.yaw), np.sin(g.yaw), 0.0])
@@ -147,7 +152,6 @@ def _draw_world_grasp(img: np.ndarray, cam: Any, g: Any) -> None:
 
 def _plot(series: list[tuple[float, float, float]], t0: float, t1: float) -> np.ndarray:
     """Finger gap (mm, green, 0-80) and squeeze force (N, orange, 0-FORCE_SCALE) against time."""
-    import cv2
 
     img = np.full((INSET_H, INSET_W, 3), 255, np.uint8)
     x0, x1, y0, y1 = 4, INSET_W - 4, 16, INSET_H - 12
@@ -171,8 +175,6 @@ def _plot(series: list[tuple[float, float, float]], t0: float, t1: float) -> np.
 
 
 def _band(lines: list[str], width: int, color=(0, 0, 0), bg=(255, 255, 255)) -> np.ndarray:
-    import cv2
-
     band = np.full((BAND_H, width, 3), bg, np.uint8)
     for i, text in enumerate(lines[:2]):
         cv2.putText(band, text[:78], (6, 16 + 18 * i), cv2.FONT_HERSHEY_SIMPLEX, 0.42, color, 1, cv2.LINE_AA)
@@ -204,8 +206,6 @@ class Film:
 
     # hook called by RecordedPolicy before each attempt is executed
     def on_plan(self, k: int, obs: Any, cell: Any, grasp: Any, rec: dict) -> None:
-        import mujoco
-
         if cell is not self.cell:
             self._close_renderers()
             self.cell = cell
@@ -221,13 +221,11 @@ class Film:
         self._grasp = grasp
         self._image_grasp = None
         if grasp is not None:
-            from simgrasp.grasp.world import to_image
 
             try:
                 self._image_grasp = to_image(grasp, obs.camera)
             except (SimgraspError, ValueError, FloatingPointError):
                 pass
-        from simgrasp.bench.summary import kind
 
         tgt = rec.get("target") or "whatever it squeezes"
         self._label = (f"attempt {k}: " if "attempt" in rec else "") + f"target {tgt}; recorded {kind(rec)}"
@@ -255,8 +253,6 @@ class Film:
         self.frames += 1
 
     def compose(self, outcome: str | None = None, bad: bool = False) -> np.ndarray:
-        from simgrasp.camera import CameraModel
-
         m, d = self.cell.model, self.cell.data
         self._side.update_scene(d, camera=SIDE_CAMERA)
         side = self._side.render().copy()
@@ -267,9 +263,7 @@ class Film:
         self._inset.update_scene(d, camera=RGBD_CAMERA)
         inset = self._inset.render().copy()
         if self._image_grasp is not None:
-            from dataclasses import replace
 
-            from simgrasp.bench.pictures import draw_grasp
 
             s = INSET_W / float(self.cell.config.width)
             g = self._image_grasp
@@ -310,7 +304,6 @@ def film(run_dir: Path, trial_id: str, outputs: list[Path], stride: int = 1, obj
     (default 30 / stride: real time; more: sped up).  ``sink_stride``: per suffix, keep one
     frame in N in that file (GIFs at 15 fps: half the size).
     """
-    from simgrasp.bench.replay import replay
 
     # A film keeping one frame in ``stride`` plays at FPS / stride: real time, whatever the stride.
     fps = playback_fps or FPS / max(1, stride)
@@ -321,7 +314,6 @@ def film(run_dir: Path, trial_id: str, outputs: list[Path], stride: int = 1, obj
     except BaseException:
         f._close_renderers()
         raise
-    from simgrasp.bench.replay import describe
 
     text = (f"replayed: {describe(r.record)} = recorded" if r.matches else
             f"MISMATCH: replayed {describe(r.record)}, recorded {describe(r.recorded)}")
@@ -334,13 +326,10 @@ def frame_strip(film_file: Path, out_png: Path, n: int = 4) -> Path:
 
     A still that a README or a printed page can show where a film cannot play.
     """
-    import cv2
 
     film_file = Path(film_file)
     frames: list[np.ndarray] = []
     if film_file.suffix.lower() in (".webp", ".gif"):
-        from PIL import Image, ImageSequence
-
         with Image.open(film_file) as im:
             frames = [np.asarray(f.convert("RGB")) for f in ImageSequence.Iterator(im)]
     else:

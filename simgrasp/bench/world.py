@@ -9,13 +9,14 @@ from typing import Any
 
 import numpy as np
 
+from simgrasp.cell.placement import dump_clutter, place_single
+from simgrasp.sensors import make_cell
+
 #: Cells kept per worker for single-object trials (one per object; each holds a GL context).
 _MAX_CELLS = 4
 
 
 def _cell(ctx: Any, key: str, objects: list) -> Any:
-    from simgrasp.sensors import make_cell
-
     cell = ctx.cells.get(key)
     if cell is None:
         while len(ctx.cells) >= _MAX_CELLS:
@@ -26,7 +27,6 @@ def _cell(ctx: Any, key: str, objects: list) -> Any:
 
 def single_object_scene(ctx: Any, obj: Any, rng: np.random.Generator) -> Any:
     """A reset cell with ``obj`` alone at a seeded stable pose in the workspace, settled."""
-    from simgrasp.cell.placement import place_single
 
     cell = _cell(ctx, obj.name, [obj])
     cell.reset()
@@ -36,8 +36,6 @@ def single_object_scene(ctx: Any, obj: Any, rng: np.random.Generator) -> Any:
 
 def clutter_scene(ctx: Any, objects: list, seed: int) -> tuple[Any, dict]:
     """A fresh cell with ``objects`` dumped from a box; returns (cell, dump report with ``in_workspace``)."""
-    from simgrasp.cell.placement import dump_clutter
-    from simgrasp.sensors import make_cell
 
     for c in list(ctx.cells):
         ctx.cells.pop(c).close()

@@ -15,6 +15,9 @@ from simgrasp.hand import DEFAULT_GRASP_FORCE, GRASP_FORCE_RANGE, MAX_WIDTH
 from simgrasp.limits import DEFAULT_TRIAL_TIMEOUT_S
 from simgrasp.policies.base import DEFAULT_MU
 
+# Imports inside the functions below are deliberate: `simgrasp --help` imports every command module,
+# so the simulator, torch and the protocols load only when the command runs.
+
 DEFAULT_SET = "ycb50"  # real YCB scans; household50 stays available with --set household50
 #: The grasp force range in --help (simgrasp.hand's numbers).
 GRASP_FORCE_HELP = "{:g}-{:g}".format(*GRASP_FORCE_RANGE)

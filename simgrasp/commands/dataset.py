@@ -16,6 +16,9 @@ import argparse
 from simgrasp.commands.bench import GRASP_FORCE_HELP, _grasp_force
 from simgrasp.hand import DEFAULT_GRASP_FORCE
 
+# Imports inside the functions below are deliberate: `simgrasp --help` imports every command module,
+# so the simulator, torch and the protocols load only when the command runs.
+
 
 def register(subparsers) -> None:
     p = subparsers.add_parser("dataset", help="generate simulated grasp datasets",

@@ -7,6 +7,9 @@ import os
 
 from simgrasp.errors import SimgraspError
 
+# Imports inside the functions below are deliberate: `simgrasp --help` imports every command module,
+# so the simulator, torch and the protocols load only when the command runs.
+
 
 def register(sub) -> None:
     p = sub.add_parser(

@@ -18,6 +18,9 @@ import sys
 # Plain constants only: importing the importer module pulls no heavy library.
 from simgrasp.objects.importer import DEFAULT_CPU_BUDGET, DEFAULT_FRICTION, DEFAULT_MAX_HULLS, DEFAULT_THRESHOLD
 
+# Imports inside the functions below are deliberate: `simgrasp --help` imports every command module,
+# so the simulator, torch and the protocols load only when the command runs.
+
 
 def register(subparsers) -> None:
     p = subparsers.add_parser("objects", help="list, render and import objects",

@@ -3,6 +3,9 @@ from __future__ import annotations
 
 import argparse
 
+# Imports inside the functions below are deliberate: `simgrasp --help` imports every command module,
+# so the simulator, torch and the protocols load only when the command runs.
+
 
 def add_sensor_arguments(p: argparse.ArgumentParser) -> None:
     from simgrasp.sensors.presets import CAMERA_PRESETS, NOISE_PRESETS, TRAINING_NOISE

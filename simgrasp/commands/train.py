@@ -4,6 +4,9 @@ from __future__ import annotations
 import argparse
 import shlex
 
+# Imports inside the functions below are deliberate: `simgrasp --help` imports every command module,
+# so the simulator, torch and the protocols load only when the command runs.
+
 
 def register(sub) -> None:
     p = sub.add_parser(

@@ -15,6 +15,9 @@ from simgrasp.commands.bench import GRASP_FORCE_HELP, MU_HELP, _grasp_force, add
 from simgrasp.hand import DEFAULT_GRASP_FORCE
 from simgrasp.policies.base import DEFAULT_MU, check_mu
 
+# Imports inside the functions below are deliberate: `simgrasp --help` imports every command module,
+# so the simulator, torch and the protocols load only when the command runs.
+
 
 def register(subparsers) -> None:
     p = subparsers.add_parser("trial", help="one seeded grasp trial on one object",

@@ -5,6 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from simgrasp.data.augment import AugmentConfig
+from simgrasp.data.cornell import CornellReader
+from simgrasp.data.jacquard import JacquardReader
 
 # (the function preprocess is not re-exported: it would shadow the module simgrasp.data.preprocess)
 from simgrasp.data.preprocess import PreprocessConfig, Preprocessed
@@ -15,8 +17,6 @@ from simgrasp.errors import SimgraspError
 
 def open_reader(root: str | Path, fmt: str = "auto", **kwargs) -> GraspReader:
     """A reader for ``root``: fmt 'jacquard', 'cornell' or 'auto' (by the files found)."""
-    from simgrasp.data.cornell import CornellReader
-    from simgrasp.data.jacquard import JacquardReader
 
     root = Path(root)
     if fmt == "auto":

@@ -32,6 +32,7 @@ from simgrasp.cell.contacts import ContactTable
 from simgrasp.cell.deform import StrainMonitor
 from simgrasp.objects.mjcf import add_object, flex_id
 from simgrasp.objects.spec import ObjectSpec
+from simgrasp.scene import workspace_of
 
 #: The cell without the arm: table, camera, lights, physics options.
 WORKCELL_XML = ASSETS / "workcell.xml"
@@ -174,7 +175,6 @@ class Rig:
         self._flex_contype0 = m.flex_contype.copy()
         self._flex_conaffinity0 = m.flex_conaffinity.copy()
         self.pad_sites = (m.site(PREFIX + "left_pad").id, m.site(PREFIX + "right_pad").id)
-        from simgrasp.scene import workspace_of
 
         self.workspace = workspace_of(m)
         self.table_z = self.workspace.table_z

@@ -39,6 +39,9 @@ from simgrasp.errors import SimgraspError
 from simgrasp.grasp.decode import decode
 from simgrasp.grasp.grasp import Grasp
 from simgrasp.grasp.metric import THRESHOLDS, max_iou
+from simgrasp.grasp.rect import angle_diff, rects_to_params
+from simgrasp.nets.checkpoint import load_checkpoint
+from simgrasp.nets.detector import Detector
 from simgrasp.nets.losses import grasp_loss
 
 SPLIT_LABEL = {"image": "IW", "object": "OW"}
@@ -49,7 +52,6 @@ JAW_CV_MAX = 0.15
 
 def label_jaw_length(dataset: GraspDataset) -> float | None:
     """Median labelled jaw size (network px) over ``dataset``, or None when the labels do not share one."""
-    from simgrasp.grasp.rect import rects_to_params
 
     lengths = [rects_to_params(r)[4] for r in (dataset.rects(i) for i in range(len(dataset))) if len(r)]
     if not lengths:
@@ -142,8 +144,6 @@ def evaluate_net(net: nn.Module, dataset: GraspDataset, decode_kw: dict | None =
 
 
 def _nearest_label(g: Grasp, rects: np.ndarray) -> tuple[float, float]:
-    from simgrasp.grasp.rect import angle_diff, rects_to_params
-
     x, y, a, _, _ = rects_to_params(rects)
     d = np.hypot(x - g.x, y - g.y)
     k = int(np.argmin(d))
@@ -166,8 +166,6 @@ def evaluate_checkpoint(data: str, checkpoint: str, split: str | None = None, fo
     """
     if jaw not in ("model", "ratio"):
         raise SimgraspError(f"jaw must be 'model' or 'ratio', got {jaw!r}")
-    from simgrasp.nets.checkpoint import load_checkpoint
-    from simgrasp.nets.detector import Detector
 
     if threads:
         torch.set_num_threads(int(threads))

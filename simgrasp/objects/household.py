@@ -51,14 +51,20 @@ phone 0.4).
 """
 from __future__ import annotations
 
+import copy
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from functools import lru_cache
 
 import numpy as np
+import trimesh
 
+import simgrasp
+from simgrasp.errors import SimgraspError
 from simgrasp.objects import geometry as G
+from simgrasp.objects import store
 from simgrasp.objects.material import DEFORMABLE, PAPERBOARD, POLYSTYRENE, RIGID_MATERIAL, Material, thin_ring
+from simgrasp.objects.mjcf import part_vertices
 from simgrasp.objects.spec import ObjectSpec, Part
 
 SET_NAME = "household50"
@@ -116,7 +122,6 @@ def _prims(*parts: Part):
 def _lying(parts: list[Part]) -> list[Part]:
     """Parts built upright about z, laid on their side (z -> x) and lifted to rest on z = 0."""
     moved = [G.transform_part(p, G.rotation("y", np.pi / 2)) for p in parts]
-    from simgrasp.objects.mjcf import part_vertices
 
     zmin = min(part_vertices(p)[:, 2].min() for p in moved)
     return [G.transform_part(p, np.eye(3), (0, 0, -zmin)) for p in moved]
@@ -141,8 +146,6 @@ def _hollow(profile, handle=None, sections=32):
     """Concave revolved shell (cup, bowl, ring), optionally with a tube handle; CoACD-decomposed."""
 
     def build(decompose):
-        import trimesh
-
         body = G.revolve_shell(profile, sections=sections)
         parts = decompose(body)
         meshes = [body]
@@ -164,7 +167,6 @@ def _mug_handle(x_wall, z_lo, z_hi, reach, r_tube):
 
 
 def _banana(decompose):
-
     # Arc of radius 0.14 m spanning 80 degrees: 0.19 m chord, the curve of a medium banana.
     a = np.linspace(np.radians(-40), np.radians(40), 17)
     R = 0.14
@@ -524,20 +526,14 @@ def build(d: HouseholdDef, decompose: Decompose) -> ObjectSpec:
 
 
 def asset_dir():
-    import simgrasp
-
     return simgrasp.ASSETS / "objects" / SET_NAME
 
 
 @lru_cache(maxsize=1)
 def _load_cached() -> tuple[ObjectSpec, ...]:
-    from simgrasp.objects import store
-
     objs = store.load_folder(asset_dir())
     names = tuple(o.name for o in objs)
     if set(names) != set(NAMES):
-        from simgrasp.errors import SimgraspError
-
         raise SimgraspError(f"{asset_dir()} is out of date (run python -m simgrasp.objects.build_household)")
     order = {n: i for i, n in enumerate(NAMES)}
     return tuple(sorted(objs, key=lambda o: order[o.name]))
@@ -545,6 +541,5 @@ def _load_cached() -> tuple[ObjectSpec, ...]:
 
 def load_household50() -> list[ObjectSpec]:
     """The 50 test objects, read from the shipped assets (no CoACD).  Fresh copies each call."""
-    import copy
 
     return [copy.deepcopy(o) for o in _load_cached()]

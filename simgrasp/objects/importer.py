@@ -57,6 +57,9 @@ from simgrasp.objects import store
 from simgrasp.objects.material import RIGID_MATERIAL, Material
 from simgrasp.objects.spec import ObjectSpec, Part
 
+# trimesh, CoACD, fast_simplification and cv2 are imported inside the functions that use them:
+# `simgrasp --help` imports this module for the defaults of `simgrasp objects import`.
+
 FORMATS = {".obj": "obj", ".stl": "stl", ".ply": "ply", ".glb": "glb", ".gltf": "gltf"}
 MAX_SIZE = 1.0  # m, largest dimension: bigger is not a graspable object (or the wrong unit)
 MIN_SIZE = 0.005  # m, largest dimension

@@ -17,7 +17,11 @@ from collections.abc import Iterable
 from pathlib import Path
 
 from simgrasp.errors import SimgraspError
+from simgrasp.objects import procedural, store
+from simgrasp.objects.household import NAMES, load_household50
+from simgrasp.objects.primitives import PRIMITIVES
 from simgrasp.objects.spec import ObjectSpec
+from simgrasp.objects.ycb50 import load_ycb50
 
 NAMED_SETS = ("household50", "ycb50", "primitives", "procedural:SEED[:N]")
 #: Sets that must never generate training data.
@@ -26,8 +30,6 @@ DEFAULT_PROCEDURAL_N = 50
 
 
 def _procedural(name: str) -> list[ObjectSpec]:
-    from simgrasp.objects import procedural
-
     fields = name.split(":")
     try:
         seed = int(fields[1])
@@ -43,23 +45,18 @@ def load_object_set(name_or_dir: str | Path) -> list[ObjectSpec]:
     """The objects of a named set or of a store folder; SimgraspError if unknown or empty."""
     name = str(name_or_dir)
     if name == "household50":
-        from simgrasp.objects.household import load_household50
 
         return load_household50()
     if name == "ycb50":
-        from simgrasp.objects.ycb50 import load_ycb50
 
         return load_ycb50()
     if name == "primitives":
-        from simgrasp.objects.primitives import PRIMITIVES
 
         return [factory() for factory in PRIMITIVES.values()]
     if name.startswith("procedural:"):
         return _procedural(name)
     path = Path(name).expanduser()
     if path.is_dir():
-        from simgrasp.objects import store
-
         return store.load_folder(path)
     raise SimgraspError(f"unknown object set {name!r}: use one of {', '.join(NAMED_SETS)} or an existing folder")
 
@@ -76,7 +73,6 @@ def find_object(name: str, sets: Iterable[str] = ("primitives", "household50", "
 
 def is_test_only(obj: ObjectSpec) -> bool:
     """True for an object that must never be used to make training data."""
-    from simgrasp.objects.household import NAMES
 
     return bool(obj.meta.get("test_only")) or obj.meta.get("set") in TEST_ONLY_SETS or obj.name in NAMES
 

@@ -17,7 +17,9 @@ import numpy as np
 
 from simgrasp.errors import PolicyError, SimgraspError
 from simgrasp.grasp.grasp import Grasp, WorldGrasp
+from simgrasp.grasp.world import to_world
 from simgrasp.hand import MIN_TCP_HEIGHT  # a grasp the depth puts lower is raised to it
+from simgrasp.plugin import DetectorCamera, as_detector
 from simgrasp.policies.base import DEFAULT_MU, Policy
 
 Detect = Callable[[np.ndarray, np.ndarray, np.ndarray], Sequence[Grasp]]
@@ -58,16 +60,11 @@ class DetectorPolicy(Policy):
     """Wraps an image-space detector; ``name`` names it in reports."""
 
     def __init__(self, detect: Detect, name: str, mu: float = DEFAULT_MU, width: str = "adaptive") -> None:
-        from simgrasp.plugin import as_detector
-
         super().__init__(mu=mu, width=width)
         self.detect = as_detector(detect)
         self.name = name
 
     def propose(self, obs: Any, cell: Any = None) -> list[WorldGrasp]:
-        from simgrasp.grasp.world import to_world
-        from simgrasp.plugin import DetectorCamera
-
         workspace = getattr(obs, "workspace", None) or getattr(cell, "workspace", None)
         camera = DetectorCamera.build(obs.camera, workspace)
         grasps = checked_grasps(self.detect(obs.rgb, obs.depth, camera), self.name)

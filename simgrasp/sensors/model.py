@@ -20,6 +20,8 @@ from simgrasp.sensors.calibration import as_told, calibration_error, told_camera
 from simgrasp.sensors.depth_noise import DepthNoise, apply_depth_noise
 from simgrasp.sensors.presets import CAMERA_PRESETS, NOISE_PRESETS, TRAINING_NOISE, CameraPreset
 
+# The simulator is imported inside make_cell: the CLI's sensor options import this package at start-up.
+
 
 def check_noise(name: str) -> str:
     if name not in NOISE_PRESETS:
