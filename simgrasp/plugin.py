@@ -155,6 +155,8 @@ def load_user_function(target: str, what: str = "policy") -> Callable:
             module = sys.modules.get(key)
             if module is None:
                 ispec = importlib.util.spec_from_file_location(key, path)
+                if ispec is None or ispec.loader is None:
+                    raise SimgraspError(f"{what} file {path} cannot be imported as a Python module")
                 module = importlib.util.module_from_spec(ispec)
                 sys.modules[key] = module
                 ispec.loader.exec_module(module)

@@ -45,7 +45,7 @@ def choose(cell: Any, grasps: list, max_candidates: int = DEFAULT_MAX_CANDIDATES
     """The first of ``grasps[:max_candidates]`` the cell can execute (see the module docstring)."""
     if not grasps:
         raise ValueError("choose() needs at least one grasp")
-    skipped = []
+    skipped: list[dict] = []
     for k, g in enumerate(grasps[:max(1, int(max_candidates))]):
         why = cell.check_grasp(g)
         if why is None:

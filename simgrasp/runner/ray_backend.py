@@ -23,7 +23,7 @@ import os
 import shutil
 import tempfile
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Generator, Sequence
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -42,11 +42,12 @@ def import_ray() -> Any:
 
 
 def _get(params: dict, key: str) -> Any:
+    value: Any = params
     for k in key.split("."):
-        if not isinstance(params, dict):
+        if not isinstance(value, dict):
             return None
-        params = params.get(k)
-    return params
+        value = value.get(k)
+    return value
 
 
 def _set(params: dict, key: str, value: Any) -> dict:
@@ -142,7 +143,7 @@ def connect(address: str | None, workers: int) -> tuple[Any, bool]:
 
 
 def supervise_ray(specs: Sequence[Any], fn: Callable, run_one: Callable, workers: int, timeout: float | None,
-                  init: Callable[[], None], outputs: Sequence[str] = (), address: str | None = None) -> Iterator[dict]:
+                  init: Callable[[], None], outputs: Sequence[str] = (), address: str | None = None) -> Generator[dict, None, None]:
     """Like :func:`simgrasp.runner.supervisor.supervise`, on ``workers`` Ray actors; yields records as
     trials finish, after writing the files each trial sent back."""
     ray, started = connect(address, workers)

@@ -35,9 +35,10 @@ class GroupQueue:
 
     def take(self, last_group: str | None = None) -> tuple[Any, str] | None:
         """(spec, its group key) for a worker whose previous trial was of ``last_group``; None when empty."""
-        q = self._groups.get(last_group) if last_group is not None else None
-        if q:
-            return self._pop(last_group, q.popleft())
+        if last_group is not None:
+            q = self._groups.get(last_group)
+            if q:
+                return self._pop(last_group, q.popleft())
         while self._fresh:
             key = self._fresh.popleft()
             if self._groups.get(key):

@@ -22,7 +22,7 @@ import multiprocessing as mp
 import multiprocessing.connection as mpc
 import signal
 import time
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Generator, Iterable
 from typing import Any
 
 from simgrasp.errors import SimgraspError
@@ -111,8 +111,16 @@ class _Worker:
         self.kill()
 
 
+def _next(queue: GroupQueue, last: str | None = None) -> tuple[Any, str]:
+    """The next (spec, group) of a queue that is not empty."""
+    item = queue.take(last)
+    if item is None:
+        raise RuntimeError("the trial queue ran empty while it reported trials left")
+    return item
+
+
 def supervise(specs: Iterable[Any], fn: Callable, run_one: Callable, workers: int, timeout: float | None,
-              init: Callable[[], None]) -> Iterator[dict]:
+              init: Callable[[], None]) -> Generator[dict, None, None]:
     """Run ``run_one(fn, spec)`` for every spec in ``workers`` processes; yield records as trials finish.
 
     ``timeout``: seconds a trial may run (None or 0: no limit).  Stopping the
@@ -123,7 +131,7 @@ def supervise(specs: Iterable[Any], fn: Callable, run_one: Callable, workers: in
     pool = [_Worker(ctx, run_one, fn, init) for _ in range(min(workers, len(queue)))]
     try:
         for w in pool:
-            w.give(*queue.take())
+            w.give(*_next(queue))
         while any(w.spec is not None for w in pool):
             busy = [w for w in pool if w.spec is not None]
             mpc.wait([w.conn for w in busy] + [w.proc.sentinel for w in busy], _wait_time(busy, timeout))
@@ -140,7 +148,7 @@ def supervise(specs: Iterable[Any], fn: Callable, run_one: Callable, workers: in
                 else:
                     w.spec = None
                 if queue:
-                    w.give(*queue.take(last))
+                    w.give(*_next(queue, last))
                 if rec is not None:
                     yield rec
     finally:
