@@ -58,3 +58,20 @@ def test_missing_foreign_and_pickled_files(tmp_path):
     torch.save({"state_dict": {}}, tmp_path / "plain.pt")
     with pytest.raises(SimgraspError, match="format tag"):
         load_checkpoint(tmp_path / "plain.pt")
+
+
+def test_a_checkpoint_that_froze_mu_loads_without_it_and_detects(tmp_path):
+    """mu is the run's (Policy.plan): a checkpoint written when decode() still took mu keeps loading."""
+    import numpy as np
+
+    from simgrasp.nets.detector import Detector
+
+    cfg = ModelConfig(name="edinet", input_mode="d")
+    ck = Checkpoint(model=cfg, input_size=64, preprocess={"mode": "d", "output_size": 64},
+                    state_dict=build_model(cfg).state_dict(), decode={"sigma": 2.0, "mu": 0.4})
+    path = save_checkpoint(tmp_path / "old.pt", ck)
+    assert torch.load(path, weights_only=True)["decode"]["mu"] == 0.4  # the file still carries it
+    back = load_checkpoint(path)
+    assert back.decode == {"sigma": 2.0}
+    (g,) = Detector.from_checkpoint(back)(None, np.full((64, 64), 0.7, np.float32))
+    assert g.width_close == g.width_open  # a proposal: the closing width is the protocol's
