@@ -40,11 +40,12 @@ OUT = ROOT / "experiments" / "ycb50" / "screen.json"
 def screen_object(job: tuple[str, str, int, int]) -> tuple[str, dict]:
     import numpy as np
 
-    from simgrasp.bench.runner import derive_seed
+    from simgrasp.cell.placement import place_single
+    from simgrasp.errors import SimulationError
     from simgrasp.objects import store
-    from simgrasp.objects.placement import place_single
     from simgrasp.policies.ceiling import CeilingConfig, CeilingPolicy
-    from simgrasp.simulation import Cell, SimulationError
+    from simgrasp.runner import derive_seed
+    from simgrasp.simulation import Cell
 
     path, name, poses, budget = job
     obj = store.load_object(Path(path))

@@ -29,15 +29,15 @@ a candidate is verified with exactly the widths the protocol will execute.
 from __future__ import annotations
 
 import hashlib
-from itertools import zip_longest
 from dataclasses import asdict, dataclass, replace
+from itertools import zip_longest
 from typing import Any
 
 import numpy as np
 
 from simgrasp.grasp.grasp import WorldGrasp
-from simgrasp.gripper import MAX_WIDTH
-from simgrasp.policies.base import Policy, apply_width
+from simgrasp.hand import MAX_WIDTH
+from simgrasp.policies.base import DEFAULT_MU, Policy, apply_width
 from simgrasp.policies.oracle import OracleConfig, grasps_from_parts
 
 #: Simulated candidates per attempt unless ``--policy-arg budget=N`` says otherwise.
@@ -91,10 +91,10 @@ class CeilingPolicy(Policy):
     name = "oracle"
     reads_ground_truth = True
 
-    def __init__(self, mu: float = 0.4, width: str = "adaptive", config: CeilingConfig | None = None) -> None:
+    def __init__(self, mu: float = DEFAULT_MU, width: str = "adaptive", config: CeilingConfig | None = None) -> None:
         super().__init__(mu=mu, width=width)
         self.config = config or CeilingConfig()
-        self.geometry = OracleConfig(mu=mu)
+        self.geometry = OracleConfig()
         self.plan_info: dict | None = None
 
     # ------------------------------------------------------------ proposals
@@ -121,7 +121,7 @@ class CeilingPolicy(Policy):
             if w_o is None:
                 continue
             d = float(np.linalg.norm(pos[:2] - com[:2])) + 0.1 * need
-            sampled.append((d, WorldGrasp(pos, float(c.yaw), w_o, self.mu * w_o, quality=0.5 / (1.0 + 10.0 * d))))
+            sampled.append((d, WorldGrasp(pos, float(c.yaw), w_o, w_o, quality=0.5 / (1.0 + 10.0 * d))))
         sampled.sort(key=lambda t: t[0])
         return out + [g for _, g in sampled]
 
