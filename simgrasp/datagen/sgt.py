@@ -27,7 +27,7 @@ import torch
 from simgrasp.data.jacquard import DEPTH_SUFFIX
 from simgrasp.data.sample import read_depth_tiff
 from simgrasp.datagen.candidates import object_hulls, ray_union
-from simgrasp.datagen.generate import SCENE_SUFFIX, GenerateConfig, group_objects
+from simgrasp.datagen.generate import GENERATOR_VERSION, SCENE_SUFFIX, GenerateConfig, group_objects
 from simgrasp.datagen.rig import PlacedObject, Rig
 from simgrasp.datagen.verify import verify_grasp
 from simgrasp.errors import SimgraspError
@@ -51,10 +51,15 @@ def _generate_config(root: Path):
     p = root / "manifest.json"
     try:
         man = json.loads(p.read_text())
-        return GenerateConfig.from_dict(man["config"])
+        cfg = GenerateConfig.from_dict(man["config"])
     except (OSError, ValueError, KeyError, TypeError):
         raise SimgraspError(f"{root}: no simgrasp dataset manifest ({p}); simulated grasp trials need a "
                             "dataset made by `simgrasp dataset generate`") from None
+    # The scene's objects are rebuilt from the generator's seed: another generator version makes other shapes.
+    if man.get("generator_version") != GENERATOR_VERSION:
+        raise SimgraspError(f"{root} was made by dataset generator version {man.get('generator_version')}; this "
+                            f"simgrasp rebuilds the scenes of version {GENERATOR_VERSION} only")
+    return cfg
 
 
 class SceneReplay:
