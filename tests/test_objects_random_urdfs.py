@@ -48,7 +48,7 @@ def test_rescaled_to_the_training_width_range_deterministic_and_trainable():
 
 @needs_pybullet
 def test_random_urdf_object_rests_in_cell():
-    from simgrasp.objects.placement import place_single
+    from simgrasp.cell.placement import place_single
     from simgrasp.simulation import Cell
 
     objs = random_urdfs.sample(2, 3)

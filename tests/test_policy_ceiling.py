@@ -5,6 +5,7 @@ import pytest
 import simgrasp  # noqa: F401
 from simgrasp.errors import SimgraspError
 from simgrasp.objects.primitives import box, cylinder
+from simgrasp.policies.base import DEFAULT_MU, apply_width
 from simgrasp.policies.ceiling import CeilingConfig, CeilingPolicy, opening_for, outcome_kind
 from simgrasp.policies.oracle import grasps_from_parts, oracle_grasps
 from simgrasp.policies.oracle_policy import OraclePolicy
@@ -154,6 +155,7 @@ def test_a_search_stops_a_grasp_that_damages_its_object():
         _place(c, "shell", 0.5, 0.05)
         assert c.settle(1.0)
         [(_, g)] = oracle_grasps(c, "shell")
+        g = apply_width(g, "adaptive", DEFAULT_MU)  # the protocol's widths: w_c = mu * w_o
         snap = c.snapshot()
         short = c.execute(g, "shell", stop_when_damaged=True)
         c.restore(snap)

@@ -49,6 +49,7 @@ from pathlib import Path
 import numpy as np
 
 from simgrasp.errors import SimgraspError
+from simgrasp.hand import DEFAULT_GRASP_FORCE
 from simgrasp.objects import store
 from simgrasp.objects.ycb50 import CATALOGUE, FRICTION, FRICTION_SOURCE, SET_NAME, asset_dir, material_for
 from simgrasp.objects.ycb_source import find_scans, read_masses
@@ -61,7 +62,7 @@ ARTICULATED = {"059_chain": "a steel chain of free links"}
 MIN_TIP_ANGLE = 10.0  # degrees
 MAX_SETTLE_TILT = 5.0  # degrees, after SETTLE_TIME s of simulation
 SETTLE_TIME = 1.0
-GRASP_FORCE = 40.0  # N
+GRASP_FORCE = DEFAULT_GRASP_FORCE  # N, the hand's (simgrasp.hand)
 SAFETY = 2.0
 G = 9.81
 
