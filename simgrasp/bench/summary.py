@@ -9,6 +9,7 @@ from __future__ import annotations
 from collections import defaultdict
 from collections.abc import Iterable
 
+from simgrasp.bench.width_stats import run_width_correlation
 from simgrasp.runner import ERROR_STATUSES
 
 #: Outcome flags counted for every grasp attempt (``no_grasp``: the policy found none).
@@ -112,6 +113,7 @@ def summarize_single(records: list[dict], config: dict) -> dict:
         "total": count(records),
         "per_object": group(records, "object"),
         "per_category": group(records, "category"),
+        "width_correlation": run_width_correlation(records, config),
         "errors": error_summary(records),
     }
 
@@ -167,6 +169,7 @@ def summarize_clutter(records: list[dict], config: dict) -> dict:
         "mu": config["mu"],
         "total": tot,
         "attempts": count(attempts),
+        "width_correlation": run_width_correlation(attempts, config, object_key="object_measured"),
         "episodes": rows,
         "errors": error_summary(records),
     }

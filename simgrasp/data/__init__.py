@@ -2,6 +2,7 @@
 THE preprocessing, augmentation and the torch dataset."""
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 from simgrasp.data.augment import AugmentConfig
@@ -42,6 +43,37 @@ def open_dataset(data: str, depth: str | None = None, object_map: str | None = N
         return open_reader(data, **kw)
     except TypeError:  # an option the detected format does not take
         raise SimgraspError(f"{data}: this dataset format does not take the options {sorted(kw)}") from None
+
+
+def default_depth(data: str) -> str | None:
+    """The depth to train on when none is named: the noisy one of a simgrasp dataset made with noise.
+
+    ``simgrasp dataset generate`` writes perfect and noisy ("stereo") depth;
+    networks train on the noisy one so that they do not learn from perfect
+    depth and the invalid-depth handling of preprocessing is exercised
+    (issue 6).  Other datasets keep their reader's default.
+    """
+    p = Path(data) / "manifest.json"
+    try:
+        man = json.loads(p.read_text()) if p.is_file() else None
+    except (OSError, ValueError):
+        return None
+    cfg = man.get("config") if isinstance(man, dict) else None
+    if isinstance(cfg, dict) and cfg.get("noise") and "generator_version" in man:
+        return "stereo"
+    return None
+
+
+def dataset_manifest(root: Path) -> dict | None:
+    p = root / "manifest.json"
+    try:
+        man = json.loads(p.read_text()) if p.is_file() else None
+    except (OSError, ValueError):
+        return None
+    if isinstance(man, dict):
+        # The per-scene list is in the dataset folder; a checkpoint needs the seed, config and totals.
+        man = {k: v for k, v in man.items() if k != "scenes"}
+    return man
 
 
 __all__ = ["GraspReader", "Sample", "PreprocessConfig", "Preprocessed", "AugmentConfig",

@@ -57,17 +57,38 @@ def checked_grasps(grasps: Any, name: str) -> list[Grasp]:
 
 
 class DetectorPolicy(Policy):
-    """Wraps an image-space detector; ``name`` names it in reports."""
+    """Wraps an image-space detector; ``name`` names it in reports.
 
-    def __init__(self, detect: Detect, name: str, mu: float = DEFAULT_MU, width: str = "adaptive") -> None:
+    ``suppress``: a :class:`~simgrasp.policies.suppress.SuppressConfig` to leave
+    out the image regions of the episode's failed grasps (off by default).
+    """
+
+    def __init__(self, detect: Detect, name: str, mu: float = DEFAULT_MU, width: str = "adaptive",
+                 suppress: Any = None) -> None:
         super().__init__(mu=mu, width=width)
         self.detect = as_detector(detect)
         self.name = name
+        self.suppress = suppress
 
-    def propose(self, obs: Any, cell: Any = None) -> list[WorldGrasp]:
+    @property
+    def uses_history(self) -> bool:
+        return self.suppress is not None
+
+    def propose(self, obs: Any, cell: Any = None, history: Sequence[dict] | None = None) -> list[WorldGrasp]:
         workspace = getattr(obs, "workspace", None) or getattr(cell, "workspace", None)
         camera = DetectorCamera.build(obs.camera, workspace)
-        grasps = checked_grasps(self.detect(obs.rgb, obs.depth, camera), self.name)
+        failed = []
+        if self.suppress is not None:
+            from simgrasp.policies.suppress import failed_points
+
+            failed = failed_points(history, self.suppress)
+        if failed and getattr(self.detect, "accepts_suppress", False):
+            from simgrasp.policies.suppress import image_regions
+
+            regions = image_regions(failed, obs.camera, obs.depth, self.suppress.radius_m)
+            grasps = checked_grasps(self.detect(obs.rgb, obs.depth, camera, suppress=regions), self.name)
+        else:
+            grasps = checked_grasps(self.detect(obs.rgb, obs.depth, camera), self.name)
         out = []
         for g in grasps:
             if not all(np.isfinite([g.x, g.y, g.angle, g.width_open])):
@@ -80,6 +101,10 @@ class DetectorPolicy(Policy):
             if table_z is not None and wg.position[2] < table_z + MIN_TCP_HEIGHT:
                 wg.position = np.array([wg.position[0], wg.position[1], table_z + MIN_TCP_HEIGHT])
             out.append(wg)
+        if failed:
+            from simgrasp.policies.suppress import outside_world
+
+            out = outside_world(out, failed, self.suppress.radius_m)
         return out
 
 
@@ -93,4 +118,3 @@ class BrokenPolicy(Policy):
 
     def propose(self, obs: Any, cell: Any = None) -> list[WorldGrasp]:
         raise PolicyError(self.message)
-
