@@ -46,7 +46,7 @@ for p in range(poses):
             continue
         cell = cells.get(o.name) or cells.setdefault(o.name, Cell([o]))
         t = time.perf_counter()
-        r = run_trial(o, 1000 + p, "oracle", mu=0.4, cell=cell)
+        r = run_trial(o, 1000 + p, "oracle", cell=cell)
         out.setdefault(o.name, []).append([time.perf_counter() - t, r.outcome.status])
 print(json.dumps({"total": time.perf_counter() - t_all, "trials": out}))
 """
@@ -75,7 +75,7 @@ def main(argv: list[str] | None = None) -> int:
                        capture_output=True)
         try:
             new_runs, old_runs = [], []
-            for p in range(args.poses):  # alternate, one pose of every object at a time
+            for _ in range(args.poses):  # alternate, one pose of every object at a time
                 new_runs.append(_run(ROOT, 1))
                 old_runs.append(_run(old, 1))
         finally:

@@ -20,11 +20,11 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from simgrasp.datagen.sgt import sgt_checkpoint  # noqa: E402
 from simgrasp.grasp.metric import THRESHOLDS  # noqa: E402
 from simgrasp.nets.checkpoint import load_checkpoint  # noqa: E402
 from simgrasp.nets.evaluate import SPLIT_LABEL, evaluate_checkpoint, model_label  # noqa: E402
 from simgrasp.nets.latency import run_latency  # noqa: E402
-from simgrasp.nets.sgt import sgt_checkpoint  # noqa: E402
 
 #: The shipped models, in the order of the paper's tables, with the policy name that uses each.
 SHIPPED = [
@@ -214,7 +214,7 @@ def main(argv: list[str] | None = None) -> int:
     ow = {e["label"]: e["res"] for e in scored if SPLIT_LABEL[e["res"].split] == "OW" and e["shipped"]}
     if "EDINet-RGBD" in ow:
         ed = 100 * ow["EDINet-RGBD"].accuracy[0.25]
-        out.append(f"- EDINet-RGBD: {ed:.1f}%, {'meets' if ed >= 95 else f'short of'} the 95% goal"
+        out.append(f"- EDINet-RGBD: {ed:.1f}%, {'meets' if ed >= 95 else 'short of'} the 95% goal"
                    + ("" if ed >= 95 else f" by {95 - ed:.1f} points") + ".")
         for base in ("GG-CNN-D (as published)", "GR-ConvNet-RGBD"):
             if base in ow:
@@ -305,7 +305,7 @@ def main(argv: list[str] | None = None) -> int:
             (f"- image-wise twin `models/iw/{path.name}` ({iw.n_images} images): "
              + ", ".join(f"{100 * iw.accuracy[t]:.1f}% at {t:.2f}" for t in THRESHOLDS)) if iw is not None else
             f"- image-wise: not trained yet (`simgrasp train ... {flags} --split image --out runs/train/{path.stem}_iw`)",
-            f"- width-aware accuracy (opening within 25% of the label's): "
+            "- width-aware accuracy (opening within 25% of the label's): "
             + ", ".join(f"{100 * res.accuracy_width[t]:.1f}% at {t:.2f}" for t in THRESHOLDS)
             + f"; mean relative width error of the top grasp {100 * res.mean_width_err:.1f}%",
             f"- simulated grasp trials of the top grasp on the same test scenes: {100 * c['sgt'].success_rate:.1f}% "

@@ -34,8 +34,8 @@ from __future__ import annotations
 
 import copy
 import time
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Mapping, Sequence
 
 import mujoco
 import numpy as np
@@ -45,12 +45,14 @@ from simgrasp.camera import CameraModel
 from simgrasp.cell import rules
 from simgrasp.cell.contacts import ContactMonitor, ContactTable
 from simgrasp.cell.deform import StrainMonitor
+from simgrasp.errors import SimulationError
 from simgrasp.grasp.grasp import WorldGrasp
 from simgrasp.motion import move_steps, path_trajectory, plan_grasp
 from simgrasp.objects.mjcf import flex_id, part_vertices
 from simgrasp.objects.spec import ObjectSpec
 from simgrasp.observation import Observation
 from simgrasp.outcome import Outcome
+from simgrasp.robot import HOME
 from simgrasp.scene import ROBOT_BASE, build_model, park_position, workspace_of
 
 ARM_JOINTS = tuple(f"joint{i}" for i in range(1, 8))
@@ -88,10 +90,6 @@ def _joint_addresses(m: mujoco.MjModel, bodies: np.ndarray, table: np.ndarray) -
     """``table`` (jnt_qposadr or jnt_dofadr) of every joint of ``bodies`` (slide joints: one each)."""
     return np.array([table[j] for b in bodies for j in range(m.body_jntadr[b], m.body_jntadr[b] + m.body_jntnum[b])],
                     int)
-
-
-class SimulationError(RuntimeError):
-    """NaN or instability in the physics (caught by :meth:`Cell.execute`)."""
 
 
 class Cell:
@@ -148,7 +146,6 @@ class Cell:
         self._pads = (m.site("left_pad").id, m.site("right_pad").id)
         grip.set_grasp_force(m, self.config.grasp_force)
 
-        from simgrasp.robot import HOME
 
         self.home = np.asarray(HOME, float).copy()
         self._active = np.zeros(len(self._names), bool)

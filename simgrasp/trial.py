@@ -12,10 +12,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from simgrasp.bench.facts import object_facts, snapshot
+from simgrasp.cell.placement import place_single
+from simgrasp.errors import SimulationError
 from simgrasp.grasp.grasp import WorldGrasp
 from simgrasp.objects.spec import ObjectSpec
-from simgrasp.observation import Observation
+from simgrasp.observation import Observation, perceive, plan
 from simgrasp.outcome import Outcome
+from simgrasp.policies.base import DEFAULT_MU
+from simgrasp.policies.registry import build_policy, resolve_policy
+from simgrasp.selection import DEFAULT_MAX_CANDIDATES, choose
+from simgrasp.sensors import make_cell
+
 
 @dataclass
 class TrialResult:
@@ -25,17 +33,16 @@ class TrialResult:
     pose: tuple[np.ndarray, np.ndarray]
 
 
-def make_policy(policy, mu: float = 0.4, checkpoint: str | None = None, settings: dict | None = None):
+def make_policy(policy, mu: float = DEFAULT_MU, checkpoint: str | None = None, settings: dict | None = None):
     """A :class:`~simgrasp.policies.base.Policy` from a name (the bench's registry: oracle, networks,
     module:NAME with a plug-in class's ``settings``) or the policy itself; SimgraspError for an unknown name."""
     if not isinstance(policy, str):
         return policy
-    from simgrasp.policies.registry import build_policy, resolve_policy
 
     return build_policy(resolve_policy(policy, checkpoint, settings), mu=mu)
 
 
-def run_trial(obj: ObjectSpec, seed: int, policy="oracle", mu: float = 0.4, cell=None, sensor=None,
+def run_trial(obj: ObjectSpec, seed: int, policy="oracle", mu: float = DEFAULT_MU, cell=None, sensor=None,
               max_candidates: int | None = None) -> TrialResult:
     """Reset, place ``obj`` at the seeded pose, settle, render, plan and execute one grasp.
 
@@ -46,14 +53,10 @@ def run_trial(obj: ObjectSpec, seed: int, policy="oracle", mu: float = 0.4, cell
     (seeded by ``seed``), as in the benchmark; None = the perfect render.  A ``cell``
     passed in must have been made for the sensor's camera (:func:`simgrasp.sensors.make_cell`).
     """
-    from simgrasp.objects.placement import place_single
-    from simgrasp.observation import perceive, plan
-    from simgrasp.simulation import SimulationError
 
     t0 = time.perf_counter()
     pol = make_policy(policy, mu)
     if cell is None:
-        from simgrasp.sensors import make_cell
 
         cell = make_cell([obj], sensor)
     name = obj.name
@@ -73,8 +76,6 @@ def run_trial(obj: ObjectSpec, seed: int, policy="oracle", mu: float = 0.4, cell
     if not grasps:
         out = Outcome(target=name, error=f"{getattr(pol, 'name', 'policy')} policy found no grasp on {name!r}")
     else:
-        from simgrasp.bench.facts import object_facts, snapshot
-        from simgrasp.selection import DEFAULT_MAX_CANDIDATES, choose
 
         choice = choose(cell, grasps, DEFAULT_MAX_CANDIDATES if max_candidates is None else max_candidates)
         grasp = choice.grasp
@@ -93,26 +94,3 @@ def run_trial(obj: ObjectSpec, seed: int, policy="oracle", mu: float = 0.4, cell
                       "pose": {"pos": [float(v) for v in pos], "quat": [float(v) for v in quat]},
                       "trial_wall_time": time.perf_counter() - t0})
     return TrialResult(out, grasp, obs, (pos, quat))
-
-
-def draw_grasp(rgb: np.ndarray, camera, grasp: WorldGrasp) -> np.ndarray:
-    """The image with the grasp drawn as in the paper's fig. 7: opening w_o blue, closing w_c red."""
-    import cv2
-
-    img = np.ascontiguousarray(rgb[..., ::-1]).copy()  # BGR for cv2
-    p = np.asarray(grasp.position, float)
-    d = np.array([np.cos(grasp.yaw), np.sin(grasp.yaw), 0.0])
-    n = np.array([-d[1], d[0], 0.0])
-    jaw = 0.01  # half jaw (pad) size drawn, m
-
-    def px(q):
-        u, v, _ = camera.world_to_pixel(q)
-        return int(round(u)), int(round(v))
-
-    ho, hc = grasp.width_open / 2, grasp.width_close / 2
-    corners = [p + s * ho * d + t * jaw * n for s, t in ((1, 1), (1, -1), (-1, -1), (-1, 1))]
-    cv2.polylines(img, [np.array([px(c) for c in corners], np.int32)], True, (255, 80, 0), 2, cv2.LINE_AA)
-    cv2.line(img, px(p - hc * d), px(p + hc * d), (0, 0, 255), 2, cv2.LINE_AA)
-    for s in (-1, 1):
-        cv2.line(img, px(p + s * hc * d - jaw * n), px(p + s * hc * d + jaw * n), (0, 0, 255), 2, cv2.LINE_AA)
-    return img[..., ::-1].copy()

@@ -99,7 +99,7 @@ def test_labels_convert_back_to_the_verified_grasps(one_worker):
     """The benchmark's own image -> world conversion of a label gives the grasp the physics verified."""
     from simgrasp.grasp.rect import angle_diff, rect_to_grasp
     from simgrasp.grasp.world import to_world
-    from simgrasp.policies.image import MIN_TCP_HEIGHT
+    from simgrasp.hand import MIN_TCP_HEIGHT
 
     reader = JacquardReader(one_worker)
     checked = 0
@@ -109,7 +109,7 @@ def test_labels_convert_back_to_the_verified_grasps(one_worker):
         won = [t for t in scene["trials"] if t.get("success")]
         assert len(won) == len(s.rects)
         for rect, t in zip(s.rects, won):
-            wg = to_world(rect_to_grasp(rect, mu=0.4), s.depth, s.camera)
+            wg = to_world(rect_to_grasp(rect), s.depth, s.camera)
             z_min = MIN_TCP_HEIGHT  # the image policy raises grasps to the lowest safe TCP height
             assert np.allclose(wg.position[:2], t["position"][:2], atol=1e-3)
             assert max(wg.position[2], z_min) == pytest.approx(t["position"][2], abs=1e-3)
@@ -148,7 +148,7 @@ def test_widths_and_failures_are_stored_and_old_datasets_still_read(one_worker, 
             assert w_m == pytest.approx(t["object_width"], abs=1e-6)
             opening_px = np.linalg.norm(rect[1] - rect[0])
             assert w_px / opening_px == pytest.approx(w_m / t["label_width"], rel=1e-3)  # same pixel scale
-        for (_, w_m), t, rect in zip(s.failure_widths, lost, s.failures):
+        for (_, w_m), t, _rect in zip(s.failure_widths, lost, s.failures):
             assert w_m == pytest.approx(t["width_need"], abs=1e-6)
             assert t["status"] != "success"
         n_fail += len(lost)
@@ -169,8 +169,8 @@ def test_widths_and_failures_are_stored_and_old_datasets_still_read(one_worker, 
 
 def test_labels_and_failures_replay_to_their_outcome(one_worker):
     """SGT's scene replay starts from the state the labels were tried in: the same outcomes come back."""
+    from simgrasp.datagen.sgt import SceneReplay
     from simgrasp.grasp.rect import rect_to_grasp
-    from simgrasp.nets.sgt import SceneReplay
 
     reader = JacquardReader(one_worker)
     same = total = 0
@@ -192,8 +192,8 @@ def test_replay_refuses_a_dataset_of_another_generator_version(one_worker, tmp_p
     """Objects are rebuilt from the seed: a version-1 dataset's shapes are not this generator's."""
     import shutil
 
+    from simgrasp.datagen.sgt import SceneReplay
     from simgrasp.errors import SimgraspError
-    from simgrasp.nets.sgt import SceneReplay
 
     old = tmp_path / "v1"
     shutil.copytree(one_worker, old)

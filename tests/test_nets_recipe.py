@@ -6,20 +6,19 @@ import math
 import numpy as np
 import pytest
 import torch
+from test_nets_train import SIZE, H, W, write_fixture
 
 from simgrasp.camera import CameraModel
 from simgrasp.data import open_reader
 from simgrasp.data.preprocess import PreprocessConfig
 from simgrasp.data.sample import Sample
 from simgrasp.data.writer import write_sample
-from simgrasp.gripper import MAX_WIDTH
 from simgrasp.grasp.rect import params_to_rects
+from simgrasp.gripper import MAX_WIDTH
 from simgrasp.nets.checkpoint import load_checkpoint, save_checkpoint
 from simgrasp.nets.detector import Detector
 from simgrasp.nets.train import LEGACY, TrainConfig, train
 from simgrasp.nets.width_unit import max_opening_scale, resolve_width_scale
-
-from test_nets_train import H, SIZE, W, write_fixture
 
 torch.set_num_threads(1)
 FX = 100.0

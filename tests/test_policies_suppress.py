@@ -1,17 +1,15 @@
 """Leaving out the image regions of failed grasps (--suppress-failed): the policy's rule, the network's Q,
 and a real clutter episode with and without it."""
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
+from test_bench_policies import _Obs
 
 from simgrasp.cli import main
 from simgrasp.grasp.grasp import Grasp
 from simgrasp.policies.image import DetectorPolicy
 from simgrasp.policies.suppress import SuppressConfig, failed_points, image_regions, suppress_map
-
-from test_bench_policies import _Obs
 
 
 def _fail(x, y, z=0.011):

@@ -25,6 +25,7 @@ import numpy as np  # noqa: E402
 
 import simgrasp  # noqa: E402,F401  (sets MUJOCO_GL)
 from simgrasp.objects.primitives import PRIMITIVES  # noqa: E402
+from simgrasp.policies.base import DEFAULT_MU  # noqa: E402
 from simgrasp.simulation import Cell  # noqa: E402
 from simgrasp.trial import run_trial  # noqa: E402
 
@@ -32,7 +33,7 @@ from simgrasp.trial import run_trial  # noqa: E402
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--trials", type=int, default=100)
-    ap.add_argument("--mu", type=float, default=0.4)
+    ap.add_argument("--mu", type=float, default=DEFAULT_MU)
     ap.add_argument("--controls", type=int, default=15, help="negative-control trials (0 = none)")
     ap.add_argument("--out", default=str(HERE / "report.md"))
     args = ap.parse_args(argv)
@@ -83,7 +84,7 @@ def main(argv: list[str] | None = None) -> int:
         os_ = rows if name == "all" else by_obj[name]
         if not os_:
             continue
-        c = lambda f: sum(bool(getattr(o, f)) for o in os_)  # noqa: E731
+        c = lambda f, os_=os_: sum(bool(getattr(o, f)) for o in os_)  # noqa: E731
         lines.append(f"| {name} | {len(os_)} | {c('success')} | {c('collision')} | {c('table_contact')} | {c('drop')} | "
                      f"{c('damage')} | {c('ik_failure')} | {c('sim_error')} | "
                      f"{np.mean([o.peak_squeeze_force for o in os_]):.1f} | {np.mean([o.sim_time for o in os_]):.2f} |")

@@ -17,16 +17,20 @@ its frame recorder to the cell's ``step_callback`` there.
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
-from simgrasp.bench import runfolder
-from simgrasp.bench.runner import TrialSpec, read_results
+from simgrasp.bench import clutter, mu_sweep, runfolder, single
+from simgrasp.bench.common import WorkerContext, load_objects
+from simgrasp.bench.identity import folder_digest
+from simgrasp.bench.summary import kind
 from simgrasp.errors import SimgraspError
 from simgrasp.grasp.grasp import WorldGrasp
+from simgrasp.runner import TrialSpec, read_results
 
 #: Record fields that are not outcomes (timings, file names, bookkeeping): never compared.
 NOT_OUTCOME = frozenset({"wall_time", "execute_time", "plan_time", "n_candidates", "picture", "dump_wall_time",
@@ -107,7 +111,6 @@ class Replay:
 
 def describe(rec: dict) -> str:
     """A record's outcome in a few words: the kind of a grasp, the tally of a clutter episode."""
-    from simgrasp.bench.summary import kind
 
     if "attempt_log" in rec:
         return (f"{rec.get('attempts', 0)} attempts, {rec.get('successes', 0)} successes, "
@@ -165,7 +168,6 @@ def context_params(run: dict) -> dict:
 
 def _spec(run: dict, trial_id: str) -> tuple[TrialSpec, Callable]:
     """The trial's spec, rebuilt by the protocol from the run config, and its trial function."""
-    from simgrasp.bench import clutter, mu_sweep, single
 
     proto = run.get("protocol")
     ctx = context_params(run)
@@ -189,7 +191,6 @@ def replay(run_dir: Path, trial_id: str, on_plan: PlanHook | None = None, object
     ``objects``: the run's object set by name, when the caller already loaded it (a report
     replaying several trials).
     """
-    from simgrasp.bench.common import WorkerContext, load_objects
 
     cfg, rec = load(run_dir, trial_id)
     run = cfg["run"]
@@ -198,9 +199,7 @@ def replay(run_dir: Path, trial_id: str, on_plan: PlanHook | None = None, object
         raise SimgraspError(f"trial {trial_id}: recorded seed {rec['seed']} is not the seed the run config gives "
                             f"({spec.seed}); the record does not belong to this config")
     if run.get("objects_sha256"):
-        from simgrasp.commands.bench import _folder_digest
-
-        if _folder_digest(Path(run["objects"])) != run["objects_sha256"]:
+        if folder_digest(Path(run["objects"])) != run["objects_sha256"]:
             raise SimgraspError(f"the object folder {run['objects']} changed since the run: its trials cannot be "
                                 f"replayed")
     if objects is None:

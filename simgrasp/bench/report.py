@@ -10,10 +10,14 @@ from pathlib import Path
 
 from simgrasp.bench import paper, plots, runfolder
 from simgrasp.bench.ceiling_ref import ceiling_lines
+from simgrasp.bench.examples import MAX_VIDEOS, film_examples
+from simgrasp.bench.html import write_html
+from simgrasp.bench.identity import package_version
 from simgrasp.bench.pictures import render_picture
-from simgrasp.bench.runner import read_results
 from simgrasp.bench.summary import kind
 from simgrasp.errors import SimgraspError
+from simgrasp.policies.registry import PolicySpec
+from simgrasp.runner import read_results, warn
 
 #: Pictures shown in a report: failures first, then successes.
 MAX_FAILURE_PICTURES = 3
@@ -25,8 +29,6 @@ def _pct(num: int, den: int) -> str:
 
 
 def _policy_name(run: dict) -> str:
-    from simgrasp.policies.registry import PolicySpec
-
     return PolicySpec.from_dict(run["policy"]).slug
 
 
@@ -245,8 +247,6 @@ def _errors(s: dict) -> list[str]:
 
 def check_versions(cfg: dict, what: str) -> None:
     """Warn when the installed mujoco is not the one the run was simulated with."""
-    from simgrasp.bench.identity import package_version
-    from simgrasp.bench.runner import warn
 
     made = (cfg.get("identity") or {}).get("mujoco") or cfg.get("provenance", {}).get("versions", {}).get("mujoco")
     now = package_version("mujoco")
@@ -259,7 +259,6 @@ _BUILDERS = {"single": _single, "mu-sweep": _mu_sweep, "clutter": _clutter}
 
 def _examples(run_dir: Path, records: list[dict], videos: int | None) -> list[str]:
     """The example trials' section: per outcome kind a few replayed films (and saved pictures)."""
-    from simgrasp.bench.examples import MAX_VIDEOS, film_examples
 
     exs = film_examples(run_dir, records, videos)
     if not exs:
@@ -294,7 +293,6 @@ def write_report(run_dir: Path, videos: int | None = None) -> Path:
 
     ``videos``: at most this many films (None: :data:`simgrasp.bench.examples.MAX_VIDEOS`; 0: none).
     """
-    from simgrasp.bench.html import write_html
 
     run_dir = Path(run_dir)
     if not (run_dir / runfolder.CONFIG).exists():
@@ -321,3 +319,23 @@ def write_report(run_dir: Path, videos: int | None = None) -> Path:
     out.write_text(md)
     write_html(md, run_dir / runfolder.REPORT_HTML, lines[0].lstrip("# "))
     return out
+
+
+def headline_tables(report: str) -> str:
+    """The report's first two sections (the paper-shaped table and the overall outcomes), for the terminal."""
+    parts = report.split("\n## ")
+    return "\n".join("## " + p.strip() + "\n" for p in parts[1:3])
+
+
+def headline(s: dict) -> str:
+    """One line of the main number(s) of a summary."""
+    if s["protocol"] == "single":
+        t = s["total"]
+        return f"single: {t['success']}/{t['trials']} grasps succeeded ({100.0 * (t['success_rate'] or 0):.1f}%)"
+    if s["protocol"] == "clutter":
+        t = s["total"]
+        return (f"clutter: grasp success {t['successes']}/{t['attempts']} "
+                f"({100.0 * (t['grasp_success_rate'] or 0):.1f}%), declutter {t['removed']}/{t['n_objects']} "
+                f"({100.0 * (t['declutter_rate'] or 0):.1f}%)")
+    return "mu-sweep: " + ", ".join(f"mu {m}: {c['success']}/{c['trials']}" for m, c in
+                                    sorted(s["per_mu"].items(), key=lambda kv: float(kv[0])))

@@ -14,14 +14,13 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from simgrasp.bench.common import WorkerContext, attempt, context, guarded, safe_name
-from simgrasp.bench.runner import TrialSpec, derive_seed
 from simgrasp.errors import SimgraspError
+from simgrasp.runner import TrialSpec, derive_seed
 
 if TYPE_CHECKING:
     from simgrasp.bench.protocol import RunOptions
 
 DEFAULT_POSES = 10
-DEFAULT_MU = 0.4
 
 
 def pose_seed(run_seed: int, obj: str, pose: int) -> int:
@@ -68,7 +67,7 @@ def run_trial(spec: TrialSpec, ctx: WorkerContext | None = None) -> dict:
     return guarded(meta, trial)
 
 
-def run(run_cfg: dict, ctx_params: dict, out_dir: Path, opts: "RunOptions") -> dict:
+def run(run_cfg: dict, ctx_params: dict, out_dir: Path, opts: RunOptions) -> dict:
     from simgrasp.bench.protocol import execute
 
     return execute(run_cfg, specs(run_cfg, ctx_params), run_trial, out_dir, opts)

@@ -22,7 +22,7 @@ policy has no correlation to speak of: its w_o never varies).
 from __future__ import annotations
 
 from collections import defaultdict
-from typing import Iterable
+from collections.abc import Iterable
 
 import numpy as np
 

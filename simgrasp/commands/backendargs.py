@@ -3,6 +3,9 @@ from __future__ import annotations
 
 import argparse
 
+# Imports inside the functions below are deliberate: `simgrasp --help` imports every command module,
+# so the simulator, torch and the protocols load only when the command runs.
+
 
 def add_backend_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--backend", choices=("local", "ray"), default="local",
@@ -17,7 +20,7 @@ def backend_of(args: argparse.Namespace) -> tuple[str, str | None]:
     """(backend, ray address); an address implies Ray, and Ray must be importable (one-line error)."""
     backend = "ray" if args.ray_address else args.backend
     if backend == "ray":
-        from simgrasp.bench.ray_backend import import_ray
+        from simgrasp.runner.ray_backend import import_ray
 
         import_ray()
     return backend, args.ray_address

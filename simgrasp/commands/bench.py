@@ -10,9 +10,18 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from simgrasp.bench.mu_sweep import DEFAULT_MUS
+from simgrasp.hand import DEFAULT_GRASP_FORCE, GRASP_FORCE_RANGE, MAX_WIDTH
 from simgrasp.limits import DEFAULT_TRIAL_TIMEOUT_S
+from simgrasp.policies.base import DEFAULT_MU
+
+# Imports inside the functions below are deliberate: `simgrasp --help` imports every command module,
+# so the simulator, torch and the protocols load only when the command runs.
 
 DEFAULT_SET = "ycb50"  # real YCB scans; household50 stays available with --set household50
+#: The grasp force range in --help (simgrasp.hand's numbers).
+GRASP_FORCE_HELP = "{:g}-{:g}".format(*GRASP_FORCE_RANGE)
+MU_HELP = f"closing ratio w_c = mu * w_o, in (0, 1] (default {DEFAULT_MU:g})"
 
 
 def _common(p: argparse.ArgumentParser, trials_help: str | None) -> None:
@@ -31,10 +40,11 @@ def _common(p: argparse.ArgumentParser, trials_help: str | None) -> None:
     g.add_argument("--objects", dest="objects_dir", default=None,
                    help="folder of imported objects (simgrasp objects import ... --out DIR)")
     p.add_argument("--width", default="adaptive", help="adaptive (default: w_o from the policy, w_c = mu * w_o) "
-                                                       "or fixed (open fully 0.08 m, close fully)")
+                                                       f"or fixed (open fully {MAX_WIDTH:g} m, close fully)")
     p.add_argument("--seed", type=int, default=0, help="run seed, 0 to 2^32-1 (default 0)")
     p.add_argument("--grasp-force", type=float, default=None,
-                   help="gripper grasp force F_max in N, 30-70 (default 40, the Franka Hand's usual)")
+                   help=f"gripper grasp force F_max in N, {GRASP_FORCE_HELP} (default {DEFAULT_GRASP_FORCE:g}, "
+                        "the Franka Hand's usual)")
     from simgrasp.commands.sensorargs import add_sensor_arguments
 
     add_sensor_arguments(p)
@@ -76,10 +86,10 @@ def register(subparsers) -> None:
     sub = bench.add_subparsers(dest="protocol", metavar="PROTOCOL", required=True)
     p = sub.add_parser("single", help="single objects at seeded poses (paper 8.1, table 5)")
     _common(p, "number of trials (default: 10 poses per object, 500 for ycb50 and household50)")
-    p.add_argument("--mu", default="0.4", help="closing ratio w_c = mu * w_o, in (0, 1] (default 0.4)")
+    p.add_argument("--mu", default=None, help=MU_HELP)
     p = sub.add_parser("clutter", help="clutter removal from dumped piles (paper 8.2, table 6)")
     _common(p, None)
-    p.add_argument("--mu", default="0.4", help="closing ratio w_c = mu * w_o, in (0, 1] (default 0.4)")
+    p.add_argument("--mu", default=None, help=MU_HELP)
     p.add_argument("--episodes", type=int, default=None, help="episodes (default 20)")
     p.add_argument("--n-objects", type=int, default=None, help="objects per pile (default 15)")
     p.add_argument("--suppress-failed", action="store_true",
@@ -88,7 +98,8 @@ def register(subparsers) -> None:
                         "default)")
     p = sub.add_parser("mu-sweep", help="w_c = mu * w_o for several mu (paper 7.1)")
     _common(p, "grasps per mu (default 100)")
-    p.add_argument("--mu", default="0.1,0.2,0.3,0.4,0.5", help="comma-separated mu values in (0, 1]")
+    p.add_argument("--mu", default=None, help="comma-separated mu values in (0, 1] (default "
+                                              + ",".join(f"{m:g}" for m in DEFAULT_MUS) + ")")
     p = sub.add_parser("report", help="regenerate report.md, report.html, plots, pictures and videos of a run folder")
     p.add_argument("run_dir", help="a run folder written by simgrasp bench")
     p.add_argument("--videos", type=int, default=None,
@@ -133,16 +144,6 @@ def _mus(text: str) -> list[float]:
     return mus
 
 
-def _folder_digest(folder: Path) -> str:
-    """sha256 over an object folder's files (names and bytes): a resumed run must see the same objects."""
-    import hashlib
-
-    h = hashlib.sha256()
-    for f in sorted(p for p in folder.rglob("*") if p.is_file()):
-        h.update(str(f.relative_to(folder)).encode() + b"\0" + f.read_bytes())
-    return h.hexdigest()
-
-
 def build(args: argparse.Namespace) -> tuple[dict, dict, Path, list[str], dict]:
     """Validate the arguments; return (run config, worker context, run folder, canonical command, identity).
 
@@ -151,13 +152,12 @@ def build(args: argparse.Namespace) -> tuple[dict, dict, Path, list[str], dict]:
     """
     import simgrasp
     from simgrasp.bench import clutter, mu_sweep, single
-    from simgrasp.bench.identity import run_identity
     from simgrasp.bench.common import PICTURE_RATE_FAILURE, PICTURE_RATE_SUCCESS, load_objects, safe_name
+    from simgrasp.bench.identity import folder_digest, run_identity
     from simgrasp.errors import SimgraspError
+    from simgrasp.limits import MAX_WORKERS, check_count, check_seed, check_timeout
     from simgrasp.policies.base import check_width_mode
     from simgrasp.policies.registry import resolve_policy
-
-    from simgrasp.limits import MAX_WORKERS, check_count, check_seed, check_timeout
 
     proto = args.protocol
     # Cheap checks first, in the order of the command line; the checkpoint (seconds to load) last.
@@ -168,7 +168,10 @@ def build(args: argparse.Namespace) -> tuple[dict, dict, Path, list[str], dict]:
     check_count(getattr(args, "n_objects", None), "--n-objects")
     if args.trial_timeout is not None:
         check_timeout(args.trial_timeout)
-    mus = _mus(args.mu)
+    if args.mu is not None:
+        mus = _mus(args.mu)
+    else:
+        mus = list(DEFAULT_MUS) if proto == "mu-sweep" else [DEFAULT_MU]
     if proto != "mu-sweep" and len(mus) != 1:
         raise SimgraspError(f"--mu takes one value for {proto}, got {args.mu}")
     width = check_width_mode(args.width)
@@ -182,7 +185,7 @@ def build(args: argparse.Namespace) -> tuple[dict, dict, Path, list[str], dict]:
             raise SimgraspError(f"--objects: no such folder: {d}")
         objects = str(d.resolve())
         set_slug = safe_name(d.resolve().name)
-        digest = _folder_digest(d)
+        digest = folder_digest(d)
     else:
         objects = args.object_set or DEFAULT_SET
         set_slug = safe_name(objects)
@@ -303,6 +306,7 @@ def run(args: argparse.Namespace) -> int:
         return replay(args)
     from simgrasp.bench import clutter, mu_sweep, single
     from simgrasp.bench.protocol import RunOptions
+    from simgrasp.bench.report import headline, headline_tables, write_report
 
     if args.report_videos is not None and args.report_videos < 0:
         from simgrasp.errors import SimgraspError
@@ -319,6 +323,7 @@ def run(args: argparse.Namespace) -> int:
     module = {"single": single, "clutter": clutter, "mu-sweep": mu_sweep}[args.protocol]
     opts.videos = args.report_videos
     summary = module.run(run_cfg, ctx, out, opts)
+    write_report(out, videos=opts.videos)
     print(headline(summary))
     report = out / "report.md"
     if report.is_file():
@@ -335,8 +340,8 @@ def report_errors(summary: dict, out: Path) -> int:
     import sys
 
     from simgrasp.bench.runfolder import TRIALS
-    from simgrasp.bench.runner import read_results
     from simgrasp.bench.summary import trial_error
+    from simgrasp.runner import read_results
 
     e = summary.get("errors") or {}
     if not e.get("trials"):
@@ -353,23 +358,3 @@ def report_errors(summary: dict, out: Path) -> int:
         if tb:
             print(tb.rstrip(), file=sys.stderr)
     return 1 if e["trials"] == total else 0
-
-
-def headline_tables(report: str) -> str:
-    """The report's first two sections (the paper-shaped table and the overall outcomes), for the terminal."""
-    parts = report.split("\n## ")
-    return "\n".join("## " + p.strip() + "\n" for p in parts[1:3])
-
-
-def headline(s: dict) -> str:
-    """One line of the main number(s) of a summary."""
-    if s["protocol"] == "single":
-        t = s["total"]
-        return f"single: {t['success']}/{t['trials']} grasps succeeded ({100.0 * (t['success_rate'] or 0):.1f}%)"
-    if s["protocol"] == "clutter":
-        t = s["total"]
-        return (f"clutter: grasp success {t['successes']}/{t['attempts']} "
-                f"({100.0 * (t['grasp_success_rate'] or 0):.1f}%), declutter {t['removed']}/{t['n_objects']} "
-                f"({100.0 * (t['declutter_rate'] or 0):.1f}%)")
-    return "mu-sweep: " + ", ".join(f"mu {m}: {c['success']}/{c['trials']}" for m, c in
-                                    sorted(s["per_mu"].items(), key=lambda kv: float(kv[0])))

@@ -44,7 +44,7 @@ def run(args: argparse.Namespace) -> int:
             from simgrasp.errors import SimgraspError
 
             raise SimgraspError("--sgt scores a fold of the checkpoint's own simgrasp dataset, not --fold all")
-        from simgrasp.nets.sgt import sgt_checkpoint
+        from simgrasp.datagen.sgt import sgt_checkpoint
 
         sgt = sgt_checkpoint(args.data, args.checkpoint, fold=args.fold, threads=args.threads)
     if args.json:

@@ -13,7 +13,7 @@ One scene, from its own seed ``derive_seed(run seed, scene index)`` only:
    group alone (``p_single``) or a small pile of 2-5 of them.  The group is
    the scene's object id (its folder name, what object-wise splits group on),
    so no object of a test group is ever seen in training, piles included.
-2. **Placement** (:mod:`simgrasp.objects.placement`, in the benchmark's own
+2. **Placement** (:mod:`simgrasp.cell.placement`, in the benchmark's own
    :class:`~simgrasp.simulation.Cell`): a random stable pose and yaw, or the
    VGN clutter dump.
 3. **Rendering**: the settled objects in a :class:`~simgrasp.datagen.rig.Rig`
@@ -58,6 +58,7 @@ counts as done.
 """
 from __future__ import annotations
 
+import inspect
 import json
 import os
 import shutil
@@ -68,10 +69,35 @@ from typing import Any
 
 import numpy as np
 
-from simgrasp.datagen.candidates import CandidateConfig
-from simgrasp.sensors.depth_noise import DepthNoise
+from simgrasp import gripper
+from simgrasp.cell import placement
+from simgrasp.data.jacquard import GRASPS_SUFFIX
+from simgrasp.data.sample import Sample
+from simgrasp.data.writer import write_depth_tiff, write_sample
+from simgrasp.datagen.candidates import (
+    CandidateConfig,
+    contacts_at,
+    object_hulls,
+    random_candidates,
+    ray_union,
+    sample_candidates,
+)
+from simgrasp.datagen.labels import fits, opening_for
+from simgrasp.datagen.rig import PlacedObject, Rig
+from simgrasp.datagen.verify import VerifyConfig, verify_grasp
+from simgrasp.errors import SimgraspError
+from simgrasp.grasp.grasp import WorldGrasp
+from simgrasp.grasp.rect import as_rects
+from simgrasp.grasp.world import to_image, to_world
+from simgrasp.hand import MAX_WIDTH, MIN_TCP_HEIGHT
+from simgrasp.objects import procedural, random_urdfs
+from simgrasp.objects.library import load_object_set, require_trainable
+from simgrasp.policies.base import apply_width
+from simgrasp.policies.image import DetectorPolicy
+from simgrasp.runner import TrialSpec, derive_seed, run_trials
+from simgrasp.sensors.depth_noise import DepthNoise, apply_depth_noise
 from simgrasp.sensors.presets import NOISE_PRESETS, TRAINING_NOISE
-from simgrasp.datagen.verify import VerifyConfig
+from simgrasp.simulation import Cell
 
 #: Bumped whenever a change alters the generated data for a given seed and config.
 GENERATOR_VERSION = "2"
@@ -118,7 +144,7 @@ class GenerateConfig:
         return d
 
     @classmethod
-    def from_dict(cls, d: dict) -> "GenerateConfig":
+    def from_dict(cls, d: dict) -> GenerateConfig:
         d = dict(d)
         d.pop("generator_version", None)
         d.pop("benchmark", None)
@@ -135,11 +161,7 @@ class GenerateConfig:
 
 def benchmark_constants() -> dict:
     """The benchmark's numbers the labels depend on (recorded: a resume must see the same ones)."""
-    import inspect
 
-    from simgrasp import gripper
-    from simgrasp.grasp.world import to_world
-    from simgrasp.policies.image import MIN_TCP_HEIGHT
 
     return {"min_tcp_height": MIN_TCP_HEIGHT, "depth_offset": inspect.signature(to_world).parameters["depth_offset"].default,
             "gripper_kp": gripper.KP, "gripper_kv": gripper.KV, "max_width": gripper.MAX_WIDTH}
@@ -165,11 +187,9 @@ def _object_set(cfg: GenerateConfig) -> list | None:
         return None
     hit = _SET_CACHE.get(cfg.objects)
     if hit is None:
-        from simgrasp.objects.library import load_object_set, require_trainable
 
         hit = require_trainable(load_object_set(cfg.objects), "dataset generation")
         if len(hit) < cfg.objects_per_group:
-            from simgrasp.errors import SimgraspError
 
             raise SimgraspError(f"object set {cfg.objects!r} has {len(hit)} objects, fewer than the "
                                 f"{cfg.objects_per_group} of one object group")
@@ -202,8 +222,6 @@ def object_id(cfg: GenerateConfig, group: int) -> str:
 
 def group_objects(cfg: GenerateConfig, group: int):
     """The objects of a group (deterministic), checked trainable (household50, ycb50, YCB-derived refused)."""
-    from simgrasp.objects import procedural, random_urdfs
-    from simgrasp.objects.library import require_trainable
 
     objs = _object_set(cfg)
     k = cfg.objects_per_group
@@ -244,7 +262,6 @@ def _group_cell(cfg: GenerateConfig, group: int, objs):
     context is the costly part of rendering a new model); the cell is reset
     before every scene, so results never depend on what it did before.
     """
-    from simgrasp.simulation import Cell
 
     key = (cfg.seed, cfg.objects, group)
     cell = _CELLS.get(key)
@@ -262,7 +279,6 @@ def _place_and_observe(cfg: GenerateConfig, group: int, objs, chosen: list[int],
     Returns ({body name: (pos, quat)}, {body name: ObjectSpec}, workspace,
     placement info, Observation with mask).
     """
-    from simgrasp.objects import placement
 
     cell = _group_cell(cfg, group, objs)
     cell.reset()
@@ -283,8 +299,6 @@ def _place_and_observe(cfg: GenerateConfig, group: int, objs, chosen: list[int],
 
 def _image_grasp(camera, position, yaw: float, width_open: float, jaw: float, surface_z: float):
     """The image grasp whose pixel is the visible surface above ``position`` (what to_world reads)."""
-    from simgrasp.grasp.grasp import WorldGrasp
-    from simgrasp.grasp.world import to_image
 
     top = np.array([position[0], position[1], surface_z])
     wg = WorldGrasp(position=top, yaw=float(yaw), width_open=float(width_open), width_close=float(width_open))
@@ -315,11 +329,6 @@ def _try_candidate(sc: _Scene, c, policy, kind: str) -> tuple[dict, Any, Any]:
     said no, each as (image Grasp, W in pixels at the grasp depth, W in m), W
     the object's width at the contact (also the record's ``object_width``).
     """
-    from simgrasp.datagen.candidates import contacts_at
-    from simgrasp.datagen.labels import fits, opening_for
-    from simgrasp.datagen.verify import verify_grasp
-    from simgrasp.gripper import MAX_WIDTH
-    from simgrasp.policies.base import apply_width
 
     cfg, cc, camera = sc.cfg, sc.cfg.candidates, sc.obs.camera
     trial: dict[str, Any] = {"kind": kind, "target": c.target, "yaw": round(float(c.yaw), 5)}
@@ -346,7 +355,7 @@ def _try_candidate(sc: _Scene, c, policy, kind: str) -> tuple[dict, Any, Any]:
         return trial, None, None
     wg.width_open = opening_for(need)
     wg = apply_width(wg, "adaptive", cfg.verify.mu)
-    res = verify_grasp(sc.rig, sc.state, c.target, wg.position, wg.yaw, wg.width_open, cfg.verify)
+    res = verify_grasp(sc.rig, sc.state, c.target, wg, cfg.verify)
     trial.update(res.to_dict())
     trial["position"] = [round(float(v), 5) for v in wg.position]
     trial["pixel"] = [round(float(g.x), 2), round(float(g.y), 2)]
@@ -368,7 +377,8 @@ def _try_candidate(sc: _Scene, c, policy, kind: str) -> tuple[dict, Any, Any]:
     w_label = opening_for(width)
     trial["label_opening"] = "contact"
     if abs(w_label - wg.width_open) > cfg.relabel_tolerance:
-        again = verify_grasp(sc.rig, sc.state, c.target, wg.position, wg.yaw, w_label, cfg.verify)
+        at_label = apply_width(replace(wg, width_open=w_label), "adaptive", cfg.verify.mu)
+        again = verify_grasp(sc.rig, sc.state, c.target, at_label, cfg.verify)
         trial["relabel"] = again.to_dict()
         if not again.success:
             trial["label_opening"] = "tested"
@@ -383,10 +393,6 @@ def _try_candidate(sc: _Scene, c, policy, kind: str) -> tuple[dict, Any, Any]:
 def _write_scene(out_dir: Path, oid: str, sid: str, sc: _Scene, labels: list, failures: list, stereo,
                  scene_doc: dict) -> None:
     """Write the scene's files into a temporary folder, then move them into ``out_dir/oid``, the record last."""
-    from simgrasp.data.jacquard import GRASPS_SUFFIX
-    from simgrasp.data.sample import Sample
-    from simgrasp.data.writer import write_depth_tiff, write_sample
-    from simgrasp.grasp.rect import as_rects
 
     tmp_root = out_dir / TMP_DIR / sid
     if tmp_root.exists():
@@ -416,11 +422,6 @@ def _write_scene(out_dir: Path, oid: str, sid: str, sc: _Scene, labels: list, fa
 
 def run_scene(cfg: GenerateConfig, index: int, out_dir: Path) -> dict:
     """Generate, verify and write scene ``index``; returns its record (also in its ``_scene.json``)."""
-    from simgrasp.bench.runner import derive_seed
-    from simgrasp.datagen.candidates import object_hulls, random_candidates, sample_candidates
-    from simgrasp.sensors.depth_noise import apply_depth_noise
-    from simgrasp.datagen.rig import PlacedObject, Rig
-    from simgrasp.policies.image import DetectorPolicy
 
     t_start = time.perf_counter()
     cpu_start = time.process_time()  # CPU s of this process (renderer threads too): what a busy machine does not inflate
@@ -449,7 +450,7 @@ def run_scene(cfg: GenerateConfig, index: int, out_dir: Path) -> dict:
     rig.settle(max_time=cfg.rig_settle_time)
     settled = {n: rig.object_pose(n) for n in names}
     # The trials start from a rig built at the settled poses, at rest: exactly the state that
-    # ``nets.sgt.SceneReplay`` rebuilds from the poses in _scene.json, so a label replays to the
+    # ``datagen.sgt.SceneReplay`` rebuilds from the poses in _scene.json, so a label replays to the
     # same outcome (the settled rig's residual velocities and solver warm start are not saved).
     rig = Rig([PlacedObject(n, specs[n], *settled[n]) for n in names], sleep=cfg.sleep)
     hulls = {n: object_hulls(specs[n], *settled[n]) for n in names}
@@ -522,7 +523,6 @@ def run_scene(cfg: GenerateConfig, index: int, out_dir: Path) -> dict:
 
 def _top_object(hulls: dict, xy) -> str | None:
     """The object whose surface is highest above (x, y) (what SGT's replay takes as the target)."""
-    from simgrasp.datagen.candidates import ray_union
 
     best, best_t = None, np.inf
     o, d = np.array([[xy[0], xy[1], 1.0]]), np.array([[0.0, 0.0, -1.0]])
@@ -535,7 +535,6 @@ def _top_object(hulls: dict, xy) -> str | None:
 
 def _surface_z(hulls, xy, table_z: float) -> float:
     """Height of the highest surface above (x, y): what the camera's depth sees there."""
-    from simgrasp.datagen.candidates import ray_union
 
     top = 1.0
     t, _, _, _ = ray_union(hulls, np.array([[xy[0], xy[1], top]]), np.array([[0.0, 0.0, -1.0]]))
@@ -607,8 +606,6 @@ def generate(out: str | Path, n_scenes: int, cfg: GenerateConfig, workers: int =
     Scenes already finished are skipped; a different config for the same
     folder is refused (the data would be a mix of two generators).
     """
-    from simgrasp.bench.runner import TrialSpec, derive_seed, run_trials
-    from simgrasp.errors import SimgraspError
 
     out = Path(out)
     if n_scenes < 1:

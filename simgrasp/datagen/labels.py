@@ -14,7 +14,7 @@ also stores W itself, so a policy can learn the width and choose its own rule.
 """
 from __future__ import annotations
 
-from simgrasp.gripper import MAX_WIDTH
+from simgrasp.hand import MAX_WIDTH
 from simgrasp.policies.oracle import OracleConfig
 
 _ORACLE = OracleConfig()

@@ -20,19 +20,19 @@ rig is idle the hand is parked outside the camera's view.
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Sequence
 
 import mujoco
 import numpy as np
 
-from simgrasp import ASSETS
-from simgrasp import gripper
+from simgrasp import ASSETS, gripper
 from simgrasp.cell.contacts import ContactTable
 from simgrasp.cell.deform import StrainMonitor
 from simgrasp.objects.mjcf import add_object, flex_id
 from simgrasp.objects.spec import ObjectSpec
+from simgrasp.scene import workspace_of
 
 #: The cell without the arm: table, camera, lights, physics options.
 WORKCELL_XML = ASSETS / "workcell.xml"
@@ -175,7 +175,6 @@ class Rig:
         self._flex_contype0 = m.flex_contype.copy()
         self._flex_conaffinity0 = m.flex_conaffinity.copy()
         self.pad_sites = (m.site(PREFIX + "left_pad").id, m.site(PREFIX + "right_pad").id)
-        from simgrasp.scene import workspace_of
 
         self.workspace = workspace_of(m)
         self.table_z = self.workspace.table_z

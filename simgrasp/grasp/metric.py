@@ -14,7 +14,7 @@ width_tol * w_label, for the same label that passes angle and Jaccard.
 """
 from __future__ import annotations
 
-from typing import Iterable, Sequence
+from collections.abc import Iterable, Sequence
 
 import numpy as np
 

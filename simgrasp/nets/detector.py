@@ -23,22 +23,23 @@ signature.
 """
 from __future__ import annotations
 
-import importlib
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable, Protocol
+from typing import Protocol
 
 import numpy as np
 import torch
 from torch import nn
 
-from simgrasp.data.preprocess import Preprocessed, PreprocessConfig, preprocess
+from simgrasp.data.preprocess import PreprocessConfig, Preprocessed, preprocess
 from simgrasp.errors import SimgraspError
 from simgrasp.grasp.decode import decode
 from simgrasp.grasp.grasp import Grasp
 from simgrasp.nets.blocks import count_parameters, fold_batchnorm
 from simgrasp.nets.checkpoint import Checkpoint, load_checkpoint
 from simgrasp.nets.registry import ModelConfig, build_model
+from simgrasp.plugin import load_user_function
 
 
 class GraspDetectorFn(Protocol):
@@ -52,7 +53,7 @@ class Detector:
     ``net``: a model from :func:`simgrasp.nets.registry.build_model`;
     ``preprocess_cfg``: the config it was trained with; ``decode_kw``: extra
     arguments of :func:`simgrasp.grasp.decode.decode` (``sigma``,
-    ``min_distance``, ``threshold``, ``mu``, ``jaw_ratio``).
+    ``min_distance``, ``threshold``, ``jaw_ratio``, ``jaw_length``).
     ``channels_last``: NHWC memory layout (EDINet forward 1.2-1.5x faster on
     this CPU); ``fold_bn``: fold batch norms into the preceding convs (same
     outputs, EDINet forward another ~15% faster); ``compile``: ``torch.compile``
@@ -82,13 +83,13 @@ class Detector:
         self._forward = torch.compile(net) if compile else net
 
     @classmethod
-    def from_checkpoint(cls, path: str | Path | Checkpoint, **kw) -> "Detector":
+    def from_checkpoint(cls, path: str | Path | Checkpoint, **kw) -> Detector:
         """A detector from a checkpoint file (SimgraspError when missing or not a simgrasp checkpoint)."""
         ck = path if isinstance(path, Checkpoint) else load_checkpoint(path)
         return cls(ck.build(), PreprocessConfig.from_dict(ck.preprocess), ck.decode, model_config=ck.model, **kw)
 
     @classmethod
-    def untrained(cls, model: ModelConfig | dict, size: int = 224, seed: int = 0, **kw) -> "Detector":
+    def untrained(cls, model: ModelConfig | dict, size: int = 224, seed: int = 0, **kw) -> Detector:
         """A randomly initialised network (for timing and as the untrained reference)."""
         cfg = model if isinstance(model, ModelConfig) else ModelConfig.from_dict(dict(model))
         torch.manual_seed(seed)
@@ -150,6 +151,17 @@ class Detector:
         return gs, {"preprocess": t1 - t0, "forward": t2 - t1, "decode": t3 - t2, "total": t3 - t0}
 
 
+def network_detector(checkpoint: str | Path, n: int = 5) -> Callable[..., list[Grasp]]:
+    """A checkpoint's detector as a policy's ``detect(rgb, depth, camera)`` (the policy receives it:
+    :class:`simgrasp.policies.image.DetectorPolicy` knows no network), the same call users make."""
+    det = Detector.from_checkpoint(checkpoint)
+
+    def detect(rgb: np.ndarray, depth: np.ndarray, camera) -> list[Grasp]:
+        return list(det(rgb, depth, K=np.array(camera.K), n=n))
+
+    return detect
+
+
 def load_detector(spec: str, **kw) -> GraspDetectorFn:
     """A detector from a checkpoint path or ``module:function`` (a callable ``(rgb, depth, K=None, n=1)``).
 
@@ -159,16 +171,7 @@ def load_detector(spec: str, **kw) -> GraspDetectorFn:
     path = Path(spec)
     if path.suffix in (".pt", ".pth") or path.exists() or ":" not in spec:
         return Detector.from_checkpoint(path, **kw)
-    mod_name, _, attr = spec.partition(":")
-    try:
-        mod = importlib.import_module(mod_name)
-    except ImportError as exc:
-        raise SimgraspError(f"detector {spec!r}: cannot import module {mod_name!r} ({exc})") from None
-    fn: Callable | None = mod
-    for part in attr.split("."):
-        fn = getattr(fn, part, None)
-        if fn is None:
-            raise SimgraspError(f"detector {spec!r}: module {mod_name!r} has no attribute {attr!r}")
+    fn = load_user_function(spec, what="detector")
     if isinstance(fn, type):
         fn = fn()
     if not callable(fn):

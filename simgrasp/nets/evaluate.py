@@ -25,18 +25,24 @@ the checkpoint's decoding settings, and ``jaw="ratio"`` scores the
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
+from pathlib import Path
 
 import numpy as np
 import torch
 from torch import nn
 from torch.utils.data import DataLoader
 
+from simgrasp.data import dataset_manifest, default_depth, open_dataset
 from simgrasp.data.dataset import GraspDataset
 from simgrasp.data.preprocess import PreprocessConfig
+from simgrasp.data.splits import dataset_split
 from simgrasp.errors import SimgraspError
 from simgrasp.grasp.decode import decode
 from simgrasp.grasp.grasp import Grasp
 from simgrasp.grasp.metric import THRESHOLDS, WIDTH_TOL, max_iou, max_iou_width, width_error
+from simgrasp.grasp.rect import angle_diff, rects_to_params
+from simgrasp.nets.checkpoint import load_checkpoint
+from simgrasp.nets.detector import Detector
 from simgrasp.nets.losses import grasp_loss
 
 SPLIT_LABEL = {"image": "IW", "object": "OW"}
@@ -47,7 +53,6 @@ JAW_CV_MAX = 0.15
 
 def label_jaw_length(dataset: GraspDataset) -> float | None:
     """Median labelled jaw size (network px) over ``dataset``, or None when the labels do not share one."""
-    from simgrasp.grasp.rect import rects_to_params
 
     lengths = [rects_to_params(r)[4] for r in (dataset.rects(i) for i in range(len(dataset))) if len(r)]
     if not lengths:
@@ -158,7 +163,6 @@ def evaluate_net(net: nn.Module, dataset: GraspDataset, decode_kw: dict | None =
 
 
 def _nearest_label(g: Grasp, rects: np.ndarray) -> tuple[float, float]:
-    from simgrasp.grasp.rect import angle_diff, rects_to_params
 
     x, y, a, _, _ = rects_to_params(rects)
     d = np.hypot(x - g.x, y - g.y)
@@ -182,8 +186,6 @@ def evaluate_checkpoint(data: str, checkpoint: str, split: str | None = None, fo
     """
     if jaw not in ("model", "ratio"):
         raise SimgraspError(f"jaw must be 'model' or 'ratio', got {jaw!r}")
-    from simgrasp.nets.checkpoint import load_checkpoint
-    from simgrasp.nets.detector import Detector
 
     if threads:
         torch.set_num_threads(int(threads))
@@ -218,17 +220,15 @@ def foreign_reader(data: str, checkpoint: str, ck):
     "Trained on it" is the same folder, or a simgrasp dataset with the same
     generator seed, config and size as the one in the checkpoint's provenance
     (a copy or a regeneration of it).  The depth is the dataset's own default
-    (:func:`simgrasp.nets.train.default_depth`), not the checkpoint's, since a
+    (:func:`simgrasp.data.default_depth`), not the checkpoint's, since a
     foreign format may not have that option.
     """
-    from pathlib import Path
 
-    from simgrasp.nets.train import _dataset_manifest, default_depth, open_dataset
 
     prov = ck.provenance or {}
     root = Path(data)
     same_path = prov.get("dataset") is not None and root.resolve() == Path(prov["dataset"]).resolve()
-    mine, theirs = _dataset_manifest(root), prov.get("dataset_manifest")
+    mine, theirs = dataset_manifest(root), prov.get("dataset_manifest")
     same_data = bool(mine and theirs) and all(mine.get(k) == theirs.get(k) for k in ("seed", "config", "n_scenes"))
     if same_path or same_data:
         raise SimgraspError(f"{checkpoint} was trained on {data}: --fold all scores a dataset it was not trained on "
@@ -243,7 +243,6 @@ def held_out_folds(data: str, checkpoint: str, ck, fold: str = "test", split: st
     ``data`` is not the dataset it was trained on (the stored ids of the fold
     differ) or when ``split`` asks for another split mode than training used.
     """
-    from simgrasp.nets.train import dataset_split, open_dataset
 
     sp = ck.provenance.get("split")
     if not sp:

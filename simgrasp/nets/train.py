@@ -51,8 +51,11 @@ import numpy as np
 import torch
 from torch.utils.data import DataLoader
 
+from simgrasp.data import dataset_manifest, default_depth, open_dataset
+from simgrasp.data.splits import dataset_split
 from simgrasp.errors import SimgraspError
 from simgrasp.nets.checkpoint import Checkpoint, load_checkpoint, save_checkpoint
+from simgrasp.nets.evaluate import evaluate_net, label_jaw_length
 from simgrasp.nets.losses import MASKS, Q_LOSSES, grasp_loss
 from simgrasp.nets.registry import ModelConfig, build_model
 
@@ -131,7 +134,7 @@ class TrainConfig:
         return d
 
     @classmethod
-    def from_dict(cls, d: dict) -> "TrainConfig":
+    def from_dict(cls, d: dict) -> TrainConfig:
         known = {f.name for f in fields(cls)}
         return cls(**{**LEGACY, **{k: v for k, v in d.items() if k in known}})
 
@@ -141,43 +144,6 @@ class TrainConfig:
             return int(self.epochs)
         budget = self.samples if self.samples is not None else DEFAULT_SAMPLES.get(self.model, 100_000)
         return max(1, math.ceil(budget / max(n_train, 1)))
-
-
-def default_depth(data: str) -> str | None:
-    """The depth to train on when none is named: the noisy one of a simgrasp dataset made with noise.
-
-    ``simgrasp dataset generate`` writes perfect and noisy ("stereo") depth;
-    networks train on the noisy one so that they do not learn from perfect
-    depth and the invalid-depth handling of preprocessing is exercised
-    (issue 6).  Other datasets keep their reader's default.
-    """
-    p = Path(data) / "manifest.json"
-    try:
-        man = json.loads(p.read_text()) if p.is_file() else None
-    except (OSError, ValueError):
-        return None
-    cfg = man.get("config") if isinstance(man, dict) else None
-    if isinstance(cfg, dict) and cfg.get("noise") and "generator_version" in man:
-        return "stereo"
-    return None
-
-
-def open_dataset(data: str, depth: str | None = None, object_map: str | None = None):
-    """The reader of a dataset folder with the given reader options (shared by training and evaluation)."""
-    from simgrasp.data import open_reader
-
-    kw = {k: v for k, v in (("depth", depth), ("object_map", object_map)) if v is not None}
-    try:
-        return open_reader(data, **kw)
-    except TypeError:  # an option the detected format does not take
-        raise SimgraspError(f"{data}: this dataset format does not take the options {sorted(kw)}") from None
-
-
-def dataset_split(reader, mode: str, fractions, seed: int) -> dict[str, np.ndarray]:
-    """The train/val/test folds of a reader (the one function training and evaluation share)."""
-    from simgrasp.data.splits import split_indices
-
-    return split_indices(reader.object_ids, mode=mode, fractions=fractions, seed=seed)
 
 
 def _decode_defaults() -> dict:
@@ -198,18 +164,6 @@ def _git_commit() -> str | None:
         return r.stdout.strip() or None
     except (OSError, subprocess.SubprocessError):
         return None
-
-
-def _dataset_manifest(root: Path) -> dict | None:
-    p = root / "manifest.json"
-    try:
-        man = json.loads(p.read_text()) if p.is_file() else None
-    except (OSError, ValueError):
-        return None
-    if isinstance(man, dict):
-        # The per-scene list is in the dataset folder; a checkpoint needs the seed, config and totals.
-        man = {k: v for k, v in man.items() if k != "scenes"}
-    return man
 
 
 def _epoch_generator(seed: int, epoch: int) -> torch.Generator:
@@ -254,8 +208,6 @@ def train(cfg: TrainConfig, resume: bool | None = None, progress: bool = True,
     """
     from simgrasp.data.dataset import GraspDataset
     from simgrasp.data.preprocess import PreprocessConfig
-    from simgrasp.nets.evaluate import evaluate_net, label_jaw_length
-
     if cfg.threads:
         torch.set_num_threads(int(cfg.threads))
     if cfg.depth is None:
@@ -336,7 +288,7 @@ def train(cfg: TrainConfig, resume: bool | None = None, progress: bool = True,
         "command": command,
         "resumed_with": resumed_with,
         "dataset": str(Path(cfg.data).resolve()),
-        "dataset_manifest": _dataset_manifest(Path(cfg.data)),
+        "dataset_manifest": dataset_manifest(Path(cfg.data)),
         "n_samples": len(reader),
         "split": {"mode": cfg.split, "fractions": list(cfg.fractions), "seed": cfg.seed, "depth": cfg.depth,
                   "object_map": cfg.object_map,

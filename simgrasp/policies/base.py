@@ -9,6 +9,10 @@ like with like:
   the closing width w_c = mu * w_o (paper 7.1);
 * ``fixed`` (the conventional method the paper compares against): open fully
   and close fully, whatever the policy proposed.
+
+This is the one place mu is applied: a policy's :meth:`Policy.propose` leaves
+the closing width alone (detectors, the oracle), and :data:`DEFAULT_MU` is the
+one default every run configuration (CLI, dataset generator) takes.
 """
 from __future__ import annotations
 
@@ -20,10 +24,11 @@ import numpy as np
 
 from simgrasp.errors import PolicyError, SimgraspError
 from simgrasp.grasp.grasp import WorldGrasp
-
-from simgrasp.gripper import MAX_WIDTH as MAX_OPENING  # the hand's number, one source of truth
+from simgrasp.hand import MAX_WIDTH as MAX_OPENING  # the hand's number, one source of truth
 
 WIDTH_MODES = ("adaptive", "fixed")
+#: w_c = mu * w_o: the paper found mu = 0.4 best (section 7.1).
+DEFAULT_MU = 0.4
 
 
 def check_mu(mu: float) -> float:
@@ -67,7 +72,7 @@ class Policy(ABC):
     #: A plug-in class's ``--policy-arg`` settings, for the records (None for the others).
     settings: dict | None = None
 
-    def __init__(self, mu: float = 0.4, width: str = "adaptive") -> None:
+    def __init__(self, mu: float = DEFAULT_MU, width: str = "adaptive") -> None:
         self.mu = check_mu(mu)
         self.width = check_width_mode(width)
 
@@ -84,6 +89,7 @@ class Policy(ABC):
         ``history``: the attempt records of the episode so far, passed on to a
         policy that :attr:`uses_history`; the others never see it.
         """
-        proposed = self.propose(obs, cell, history=history) if self.uses_history else self.propose(obs, cell)
+        # a policy that uses_history takes the extra keyword (DetectorPolicy with suppression)
+        proposed = self.propose(obs, cell, history=history) if self.uses_history else self.propose(obs, cell)  # type: ignore[call-arg]
         grasps = sorted(proposed, key=lambda g: -float(g.quality))
         return [apply_width(g, self.width, self.mu) for g in grasps]

@@ -10,21 +10,17 @@ into world grasps through the depth and the camera model (the paper's eq. 4).
 """
 from __future__ import annotations
 
-from typing import Any, Callable, Sequence
+from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 
 from simgrasp.errors import PolicyError, SimgraspError
 from simgrasp.grasp.grasp import Grasp, WorldGrasp
-from simgrasp.policies.base import Policy
-
-from simgrasp.policies.oracle import OracleConfig
-
-#: Lowest tool-centre-point height above the table (m), the oracle's: the fingertips
-#: reach about 1 cm below the TCP.  A grasp the depth puts lower (a flat object, 2 cm
-#: under its top) is raised to this, as a real cell's controller would: the table
-#: height is part of its calibration.
-MIN_TCP_HEIGHT = OracleConfig.min_tcp_height
+from simgrasp.grasp.world import to_world
+from simgrasp.hand import MIN_TCP_HEIGHT  # a grasp the depth puts lower is raised to it
+from simgrasp.plugin import DetectorCamera, as_detector
+from simgrasp.policies.base import DEFAULT_MU, Policy
 
 Detect = Callable[[np.ndarray, np.ndarray, np.ndarray], Sequence[Grasp]]
 
@@ -67,10 +63,8 @@ class DetectorPolicy(Policy):
     out the image regions of the episode's failed grasps (off by default).
     """
 
-    def __init__(self, detect: Detect, name: str, mu: float = 0.4, width: str = "adaptive",
+    def __init__(self, detect: Detect, name: str, mu: float = DEFAULT_MU, width: str = "adaptive",
                  suppress: Any = None) -> None:
-        from simgrasp.plugin import as_detector
-
         super().__init__(mu=mu, width=width)
         self.detect = as_detector(detect)
         self.name = name
@@ -81,9 +75,6 @@ class DetectorPolicy(Policy):
         return self.suppress is not None
 
     def propose(self, obs: Any, cell: Any = None, history: Sequence[dict] | None = None) -> list[WorldGrasp]:
-        from simgrasp.grasp.world import to_world
-        from simgrasp.plugin import DetectorCamera
-
         workspace = getattr(obs, "workspace", None) or getattr(cell, "workspace", None)
         camera = DetectorCamera.build(obs.camera, workspace)
         failed = []
@@ -120,23 +111,10 @@ class DetectorPolicy(Policy):
 class BrokenPolicy(Policy):
     """A plug-in whose construction failed in the worker: every trial is a ``policy_error`` saying why."""
 
-    def __init__(self, message: str, name: str, mu: float = 0.4, width: str = "adaptive") -> None:
+    def __init__(self, message: str, name: str, mu: float = DEFAULT_MU, width: str = "adaptive") -> None:
         super().__init__(mu=mu, width=width)
         self.message = message
         self.name = name
 
     def propose(self, obs: Any, cell: Any = None) -> list[WorldGrasp]:
         raise PolicyError(self.message)
-
-
-def network_detector(checkpoint: str, n: int = 5) -> Detect:
-    """The detector of a trained checkpoint (EDINet, GG-CNN, GR-ConvNet), the same call users make."""
-    from simgrasp.nets.detector import Detector
-
-    det = Detector.from_checkpoint(checkpoint)
-
-    def detect(rgb: np.ndarray, depth: np.ndarray, camera: Any, suppress=None) -> list[Grasp]:
-        return list(det(rgb, depth, K=np.array(camera.K), n=n, suppress=suppress))
-
-    detect.accepts_suppress = True  # Q is suppressed inside the network's maps (simgrasp.policies.suppress)
-    return detect

@@ -20,6 +20,8 @@ from simgrasp.sensors.calibration import as_told, calibration_error, told_camera
 from simgrasp.sensors.depth_noise import DepthNoise, apply_depth_noise
 from simgrasp.sensors.presets import CAMERA_PRESETS, NOISE_PRESETS, TRAINING_NOISE, CameraPreset
 
+# The simulator is imported inside make_cell: the CLI's sensor options import this package at start-up.
+
 
 def check_noise(name: str) -> str:
     if name not in NOISE_PRESETS:
@@ -94,7 +96,7 @@ class SensorModel:
                 "extrinsics_error_deg": float(self.extrinsics_error_deg)}
 
     @classmethod
-    def from_dict(cls, d: dict | None) -> "SensorModel":
+    def from_dict(cls, d: dict | None) -> SensorModel:
         if not d:
             return cls()
         return cls(d.get("depth_noise", TRAINING_NOISE), d.get("camera", "default"),
@@ -103,7 +105,7 @@ class SensorModel:
     def observe(self, obs: Any, seed: int, calib_seed: int | None = None) -> Any:
         """What the policy sees of the rendered ``obs``: noisy depth (seed ``seed``), told camera pose
         (seed ``calib_seed``, default ``seed``).  With no noise and no error it is ``obs`` itself."""
-        from simgrasp.bench.runner import derive_seed
+        from simgrasp.runner import derive_seed
 
         changes = {}
         if self.noise is not None:
@@ -139,7 +141,7 @@ def cell_config(preset: CameraPreset, base: Any = None) -> Any:
     return replace(base or CellConfig(), width=int(preset.width), height=int(preset.height))
 
 
-def make_cell(objects: list, sensor: "SensorModel | None" = None, base: Any = None) -> Any:
+def make_cell(objects: list, sensor: SensorModel | None = None, base: Any = None) -> Any:
     """A Cell whose camera is the sensor's camera preset (``base``: the rest of its CellConfig)."""
     from simgrasp.simulation import Cell
 

@@ -11,7 +11,8 @@ them out in spec order, as before.
 from __future__ import annotations
 
 import collections
-from typing import Any, Iterable
+from collections.abc import Iterable
+from typing import Any
 
 
 class GroupQueue:
@@ -34,9 +35,10 @@ class GroupQueue:
 
     def take(self, last_group: str | None = None) -> tuple[Any, str] | None:
         """(spec, its group key) for a worker whose previous trial was of ``last_group``; None when empty."""
-        q = self._groups.get(last_group) if last_group is not None else None
-        if q:
-            return self._pop(last_group, q.popleft())
+        if last_group is not None:
+            q = self._groups.get(last_group)
+            if q:
+                return self._pop(last_group, q.popleft())
         while self._fresh:
             key = self._fresh.popleft()
             if self._groups.get(key):

@@ -23,13 +23,14 @@ import os
 import shutil
 import tempfile
 import time
+from collections.abc import Callable, Generator, Sequence
 from dataclasses import replace
 from pathlib import Path
-from typing import Any, Callable, Iterator, Sequence
+from typing import Any
 
-from simgrasp.bench.schedule import GroupQueue
-from simgrasp.bench.supervisor import failure_record
 from simgrasp.errors import SimgraspError
+from simgrasp.runner.schedule import GroupQueue
+from simgrasp.runner.supervisor import failure_record
 
 
 def import_ray() -> Any:
@@ -41,11 +42,12 @@ def import_ray() -> Any:
 
 
 def _get(params: dict, key: str) -> Any:
+    value: Any = params
     for k in key.split("."):
-        if not isinstance(params, dict):
+        if not isinstance(value, dict):
             return None
-        params = params.get(k)
-    return params
+        value = value.get(k)
+    return value
 
 
 def _set(params: dict, key: str, value: Any) -> dict:
@@ -141,8 +143,8 @@ def connect(address: str | None, workers: int) -> tuple[Any, bool]:
 
 
 def supervise_ray(specs: Sequence[Any], fn: Callable, run_one: Callable, workers: int, timeout: float | None,
-                  init: Callable[[], None], outputs: Sequence[str] = (), address: str | None = None) -> Iterator[dict]:
-    """Like :func:`simgrasp.bench.supervisor.supervise`, on ``workers`` Ray actors; yields records as
+                  init: Callable[[], None], outputs: Sequence[str] = (), address: str | None = None) -> Generator[dict, None, None]:
+    """Like :func:`simgrasp.runner.supervisor.supervise`, on ``workers`` Ray actors; yields records as
     trials finish, after writing the files each trial sent back."""
     ray, started = connect(address, workers)
     Actor = ray.remote(num_cpus=1, max_restarts=0, max_concurrency=1)(TrialActor)
