@@ -1,5 +1,6 @@
 """The trial runner: resumable, order-independent, crash-tolerant."""
 import json
+from pathlib import Path
 
 from simgrasp.runner import TrialSpec, derive_seed, read_results, run_trials
 
@@ -88,3 +89,69 @@ def test_grouped_trials_give_the_same_file_as_ungrouped(tmp_path):
     run_trials(grouped, _square, b, workers=2, progress=False)
     assert _strip(json.loads(x) for x in a.read_text().splitlines()) == \
         _strip(json.loads(x) for x in b.read_text().splitlines())
+
+
+_ORPHAN_SCRIPT = '''
+import os, sys, time
+sys.path.insert(0, {root!r})
+from simgrasp.runner.supervisor import supervise
+
+
+class Spec:
+    def __init__(self, i):
+        self.id, self.seed, self.params = f"t{{i}}", i, {{}}
+
+
+def run_one(fn, spec):
+    return fn(spec)
+
+
+def long_trial(spec):
+    print("WORKER", os.getpid(), flush=True)
+    time.sleep(120)
+    return {{"id": spec.id}}
+
+
+def init():
+    pass
+
+
+if __name__ == "__main__":
+    for _ in supervise([Spec(0)], long_trial, run_one, 1, None, init):
+        pass
+'''
+
+
+def test_a_worker_exits_when_its_parent_is_killed(tmp_path):
+    """SIGKILL of the run's main process (no chance to stop its workers) must not leave a worker running its
+    trial to the end as an orphan (seen: a clutter episode went on for minutes)."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    script = tmp_path / "orphan.py"
+    script.write_text(_ORPHAN_SCRIPT.format(root=str(Path(__file__).resolve().parents[1])))
+    proc = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True)
+    line = proc.stdout.readline()
+    assert line.startswith("WORKER"), line
+    worker = int(line.split()[1])
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+
+    def alive(pid):
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return False
+        with open(f"/proc/{pid}/stat") as fh:  # a zombie waiting for its (gone) parent counts as exited
+            return fh.read().split(")")[-1].split()[0] != "Z"
+
+    deadline = time.time() + 15
+    while time.time() < deadline and alive(worker):
+        time.sleep(0.2)
+    still = alive(worker)
+    if still:
+        os.kill(worker, signal.SIGKILL)
+    assert not still, "the worker outlived its killed parent"

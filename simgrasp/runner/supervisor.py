@@ -20,7 +20,9 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import multiprocessing.connection as mpc
+import os
 import signal
+import threading
 import time
 from collections.abc import Callable, Generator, Iterable
 from typing import Any
@@ -30,6 +32,8 @@ from simgrasp.runner.schedule import GroupQueue
 
 #: How long a worker asked to stop may take before it is killed (s).
 STOP_GRACE_S = 2.0
+#: How often a worker checks that the run's main process is still there (s).
+PARENT_CHECK_S = 0.5
 
 
 def failure_record(spec: Any, status: str, error: str, **extra: Any) -> dict:
@@ -58,10 +62,25 @@ def exit_description(exitcode: int | None) -> str:
     return f"exited with code {exitcode}"
 
 
+def _exit_with_parent(period: float = PARENT_CHECK_S) -> None:
+    """Exit this worker as soon as the run's main process is gone (killed without a chance to stop its
+    workers): its trial's record could never be written, so finishing it would only burn CPU."""
+    parent = os.getppid()
+
+    def watch() -> None:
+        while True:
+            time.sleep(period)
+            if os.getppid() != parent:  # reparented: the parent died
+                os._exit(1)
+
+    threading.Thread(target=watch, name="parent-watch", daemon=True).start()
+
+
 def _worker_main(conn: mpc.Connection, run_one: Callable, fn: Callable, init: Callable[[], None]) -> None:
     # Ctrl-C reaches the whole process group: the parent handles it and stops the workers,
     # so a worker must not die of it half-way through writing a message.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _exit_with_parent()
     init()
     while True:
         try:
