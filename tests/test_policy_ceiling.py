@@ -71,8 +71,8 @@ def test_a_failing_first_candidate_is_skipped_for_a_verified_one(cell):
     _single(cell)
 
     class SamplesOnly(CeilingPolicy):
-        def _proposals(self, cell, name, others, rng):
-            gs = super()._proposals(cell, name, others, rng)
+        def _proposals(self, cell, name, parts, hulls, rng):
+            gs = super()._proposals(cell, name, parts, hulls, rng)
             n_geo = len(grasps_from_parts(cell.object_parts_world(name), cell.workspace.table_z,
                                           cell.object_com(name), self.geometry))
             assert 0 < n_geo < len(gs)

@@ -21,20 +21,11 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
+from simgrasp.bench.summary import kind as summary_kind  # noqa: E402
+
 RESULTS = ROOT / "experiments" / "results"
 SCREEN = ROOT / "experiments" / "ycb50" / "screen.json"
 OUT = ROOT / "experiments" / "ycb50" / "ceiling.md"
-
-
-def failure(rec: dict) -> str:
-    if rec.get("success"):
-        return "success"
-    for k in ("sim_error", "ik_failure", "damage", "collision", "drop"):
-        if rec.get(k):
-            return k
-    if rec.get("no_grasp"):
-        return "no_grasp"
-    return rec.get("status") or "not_held"
 
 
 def per_object(path: Path) -> dict[str, dict]:
@@ -44,7 +35,7 @@ def per_object(path: Path) -> dict[str, dict]:
         r = rows[rec["object"]]
         r["n"] += 1
         r["cat"] = rec.get("category")
-        kind = failure(rec)
+        kind = summary_kind(rec)
         r["ok"] += kind == "success"
         if kind != "success":
             r["fail"][kind] += 1
@@ -76,8 +67,9 @@ def main(argv: list[str] | None = None) -> int:
              f"verified one executed) on ycb50 x 10 seeded poses at mu {cfg['run'].get('mu')}: "
              f"**{ok}/{n} ({100 * ok / max(n, 1):.1f} %)**.  *geometric*: the geometric oracle on the same "
              f"trials (`single-geometric`), which never tries a grasp.  *failures*: what the physics recorded for "
-             f"the executed grasp of each failed trial (damage: strained past yield; not_held: never lifted; "
-             f"drop: slipped out during the lift).  *simulated*: candidates the oracle tried per trial (mean).", "",
+             f"the executed grasp of each failed trial, in the run report's words (damage: strained past yield; "
+             f"miss: not lifted; slip: both jaws held it at the end of closing, yet it was not lifted; drop: fell "
+             f"during the lift).  *simulated*: candidates the oracle tried per trial (mean).", "",
              "| object | category | ceiling | geometric | failures | simulated |", "|---|---|---|---|---|---|"]
     for name in sorted(rows):
         r = rows[name]

@@ -36,7 +36,6 @@ from typing import Any
 import numpy as np
 
 from simgrasp.grasp.grasp import WorldGrasp
-from simgrasp.hand import MAX_WIDTH
 from simgrasp.policies.base import DEFAULT_MU, Policy, apply_width
 from simgrasp.policies.oracle import OracleConfig, grasps_from_parts
 
@@ -66,14 +65,12 @@ def _state_seed(cell: Any, names: list[str]) -> int:
     return int.from_bytes(h.digest()[:8], "little")
 
 
-def opening_for(width: float, cfg: OracleConfig = OracleConfig()) -> float | None:
-    """The oracle's opening rule for an object ``width`` m across the jaws: W + 2 min(10 mm, 0.25 W),
-    at least 2 mm clearance per side, capped by the hand (None if it does not fit)."""
-    room = max(cfg.min_clearance, min(cfg.clearance, cfg.clearance_ratio * width))
-    room = min(room, 0.5 * (MAX_WIDTH - width))
-    if room < cfg.min_clearance:
-        return None
-    return float(width + 2.0 * room)
+def opening_for(width: float) -> float | None:
+    """The label opening rule (:func:`simgrasp.datagen.labels.opening_for`: W + 2 min(10 mm, 0.25 W), at
+    least 2 mm a side, capped by the hand) for an object ``width`` m across the jaws; None if it does not fit."""
+    from simgrasp.datagen import labels
+
+    return labels.opening_for(width) if labels.fits(width) else None
 
 
 def outcome_kind(out: Any) -> str:
@@ -98,26 +95,29 @@ class CeilingPolicy(Policy):
         self.plan_info: dict | None = None
 
     # ------------------------------------------------------------ proposals
-    def _proposals(self, cell: Any, name: str, others: list[str], rng: np.random.Generator) -> list[WorldGrasp]:
-        """Candidates on one object, most promising first: geometric ones, then samples by distance to the COM."""
-        from simgrasp.datagen.candidates import CandidateConfig, contacts_at, object_hulls, sample_candidates
+    def _proposals(self, cell: Any, name: str, parts: list[np.ndarray], hulls: dict[str, list],
+                   rng: np.random.Generator) -> list[WorldGrasp]:
+        """Candidates on one object, most promising first: geometric ones, then samples by distance to the COM.
+
+        ``parts``: the object's world collision parts; ``hulls``: every active object's world hulls.
+        """
+        from simgrasp.datagen.candidates import CandidateConfig, contacts_at, sample_candidates
 
         table_z = cell.workspace.table_z
-        parts = cell.object_parts_world(name)
         com = cell.object_com(name)
         out = list(grasps_from_parts(parts, table_z, com, self.geometry))
-        hulls = object_hulls(cell.spec(name), *cell.object_pose(name))
-        obstacles = [h for o in others for h in object_hulls(cell.spec(o), *cell.object_pose(o))]
+        own = hulls[name]
+        obstacles = [h for o, hs in hulls.items() if o != name for h in hs]
         ccfg = CandidateConfig(per_object=self.config.samples_per_object)
-        top = max(float(h.points[:, 2].max()) for h in hulls)
+        top = max(float(h.points[:, 2].max()) for h in own)
         sampled = []
-        for c in sample_candidates(name, hulls, obstacles, table_z, rng, ccfg):
+        for c in sample_candidates(name, own, obstacles, table_z, rng, ccfg):
             z = float(np.clip(c.position[2], max(table_z + self.geometry.min_tcp_height,
                                                   top - self.config.max_depth_below_top),
                               top - self.config.min_depth_below_top))
             pos = np.array([c.position[0], c.position[1], z])
-            need = contacts_at(hulls, pos, c.yaw, ccfg, table_z=table_z)
-            w_o = None if need is None else opening_for(need, self.geometry)
+            need = contacts_at(own, pos, c.yaw, ccfg, table_z=table_z)
+            w_o = None if need is None else opening_for(need)
             if w_o is None:
                 continue
             d = float(np.linalg.norm(pos[:2] - com[:2])) + 0.1 * need
@@ -135,8 +135,13 @@ class CeilingPolicy(Policy):
         clutter = len(cell.active_objects()) > 1
         target = None if clutter else names[0]
         rng = np.random.default_rng(_state_seed(cell, names))
-        order = sorted(names, key=lambda n: -max(float(v[:, 2].max()) for v in cell.object_parts_world(n)))
-        per_object = [self._proposals(cell, n, [o for o in cell.active_objects() if o != n], rng) for n in order]
+        from simgrasp.datagen.candidates import object_hulls
+
+        # Each object's parts and hulls once per attempt: every object is an obstacle to every other's fingers.
+        parts = {n: cell.object_parts_world(n) for n in names}
+        hulls = {n: object_hulls(cell.spec(n), *cell.object_pose(n)) for n in cell.active_objects()}
+        order = sorted(names, key=lambda n: -max(float(v[:, 2].max()) for v in parts[n]))
+        per_object = [self._proposals(cell, n, parts[n], hulls, rng) for n in order]
         # In clutter the budget is shared round robin (top of the pile first), so every object's
         # best candidates are tried before any object's tenth.
         proposals = [g for rank in zip_longest(*per_object) for g in rank if g is not None]
