@@ -109,3 +109,47 @@ def test_arm_and_floating_hand_agree_on_the_same_grasp(spec):
         assert arm.status == hand.status == expect, (wc, arm.to_dict(), hand)
         if spec.material.deformable:
             assert hand.max_strain == pytest.approx(arm.max_strain, abs=0.05)
+
+
+def _textured_soft_box(name: str, textured: bool) -> ObjectSpec:
+    """A 5 cm soft box with a visual mesh; the texture (red) differs from its rgba (blue)."""
+    import dataclasses
+
+    import cv2
+    import trimesh
+
+    box = trimesh.creation.box(extents=(0.05, 0.05, 0.06))
+    box.apply_translation((0, 0, 0.03))
+    ok, png = cv2.imencode(".png", np.full((8, 8, 3), (30, 30, 220), np.uint8))  # BGR: red
+    spec = soft_block(name)
+    return dataclasses.replace(spec, rgba=(0.1, 0.1, 0.9, 1.0), visual_vertices=np.asarray(box.vertices),
+                               visual_faces=np.asarray(box.faces), visual_uv=np.full((8, 2), 0.5) if textured else None,
+                               texture=png.tobytes() if textured else None)
+
+
+def test_a_deformable_renders_its_texture():
+    """The flex carries the visual mesh's texture: the camera sees the texture's colour, not the rgba."""
+    from simgrasp.objects.render import contact_sheet
+
+    sheet = contact_sheet([_textured_soft_box("t", True), _textured_soft_box("p", False)], tile=96, cols=2)
+    tex, plain = (sheet[40:70, c + 30:c + 66].reshape(-1, 3).astype(float).mean(0) for c in (0, 96))
+    assert tex[0] > 2 * tex[2], tex  # red
+    assert plain[2] > 2 * plain[0], plain  # the rgba's blue
+
+
+def test_the_texture_does_not_touch_the_physics():
+    """Texture coordinates are render-only: the same squeeze gives the same state bit for bit."""
+    states = []
+    for textured in (True, False):
+        c = Cell([_textured_soft_box("soft", textured)])
+        try:
+            c.reset()
+            c.set_object_pose("soft", (X, Y, c.resting_height("soft") + 0.001))
+            c.settle(0.5)
+            out = c.execute(WorldGrasp(np.array([X, Y, 0.03]), 0.0, 0.075, 0.02), "soft")
+            states.append((np.array(c.data.qpos), np.array(c.data.flexvert_xpos), out.max_strain))
+        finally:
+            c.close()
+    np.testing.assert_array_equal(states[0][0], states[1][0])
+    np.testing.assert_array_equal(states[0][1], states[1][1])
+    assert states[0][2] == states[1][2]

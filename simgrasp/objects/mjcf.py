@@ -275,16 +275,21 @@ def flex_surface(obj: ObjectSpec) -> tuple[np.ndarray, np.ndarray]:
     longer than :data:`FLEX_SPACING` (the pads meet a flex through its
     vertices), and moved inwards by the skin radius.
     """
+    if obj.visual_vertices is None or obj.visual_faces is None:
+        # the hull with every face moved inwards by the skin radius, then remeshed evenly
+        return _even_hull(_shrunk_hull(object_vertices(obj), FLEX_RADIUS), FLEX_SPACING)
+    v, f, n = _visual_flex_surface(obj)
+    # without this the skin would make the object 2 radii wider than the nodes that carry its strain
+    return v - FLEX_RADIUS * n, f
+
+
+def _visual_flex_surface(obj: ObjectSpec) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The visual mesh refined for a flex: vertices on the visual surface, triangles, vertex normals."""
     import trimesh
 
-    if obj.visual_vertices is not None and obj.visual_faces is not None:
-        mesh = trimesh.Trimesh(np.asarray(obj.visual_vertices, float), np.asarray(obj.visual_faces, int), process=True)
-        normals = dict(zip(map(tuple, np.round(mesh.vertices, 9)), mesh.vertex_normals))
-        v, f = _bisect_to(mesh.vertices, mesh.faces, FLEX_MESH_EDGE)
-    else:
-        # the hull with every face moved inwards by the skin radius, then remeshed evenly
-        v, f = _even_hull(_shrunk_hull(object_vertices(obj), FLEX_RADIUS), FLEX_SPACING)
-        return v, f
+    mesh = trimesh.Trimesh(np.asarray(obj.visual_vertices, float), np.asarray(obj.visual_faces, int), process=True)
+    normals = dict(zip(map(tuple, np.round(mesh.vertices, 9)), mesh.vertex_normals))
+    v, f = _bisect_to(mesh.vertices, mesh.faces, FLEX_MESH_EDGE)
     # new vertices take their triangle's normal (they lie on it); old ones keep the mesh's
     n = np.zeros_like(v)
     tri_n = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
@@ -296,8 +301,60 @@ def flex_surface(obj: ObjectSpec) -> tuple[np.ndarray, np.ndarray]:
         if old is not None:
             n[i] = old
     n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
-    # without this the skin would make the object 2 radii wider than the nodes that carry its strain
-    return v - FLEX_RADIUS * n, f
+    return v, f, n
+
+
+def _barycentric(tri: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """Barycentric coordinates (..., 3) of points ``p`` (..., 3) projected on triangles ``tri`` (..., 3, 3)."""
+    a, b, c = tri[..., 0, :], tri[..., 1, :], tri[..., 2, :]
+    v0, v1, v2 = b - a, c - a, p - a
+    d00, d01, d11 = (v0 * v0).sum(-1), (v0 * v1).sum(-1), (v1 * v1).sum(-1)
+    d20, d21 = (v2 * v0).sum(-1), (v2 * v1).sum(-1)
+    den = np.where(np.abs(d00 * d11 - d01 * d01) > 1e-30, d00 * d11 - d01 * d01, 1e-30)
+    v = (d11 * d20 - d01 * d21) / den
+    w = (d00 * d21 - d01 * d20) / den
+    return np.stack([1.0 - v - w, v, w], axis=-1)
+
+
+def flex_texcoords(obj: ObjectSpec) -> tuple[np.ndarray, np.ndarray] | None:
+    """Texture coordinates of the flex :func:`flex_surface` makes of ``obj``: (uv (3M, 2), per-corner index (M, 3)).
+
+    None without a textured visual mesh.  Each flex triangle lies inside one triangle of the
+    visual mesh (the flex surface only bisects them, before its skin offset), so its corners take
+    that triangle's UVs, interpolated at their barycentric coordinates: per corner, not per
+    vertex, so a vertex on a texture seam gets the UV of each side (as the rigid visual mesh
+    does) instead of a smear.
+    """
+    if obj.texture is None or obj.visual_uv is None or obj.visual_vertices is None or obj.visual_faces is None:
+        return None
+    from scipy.spatial import cKDTree
+
+    verts, faces, _ = _visual_flex_surface(obj)
+
+    vis_v = np.asarray(obj.visual_vertices, float)
+    vis_f = np.asarray(obj.visual_faces, int)
+    vis_uv = np.asarray(obj.visual_uv, float)
+    tris = vis_v[vis_f]  # (N, 3, 3)
+    corners = verts[faces]  # (M, 3, 3)
+    centre = corners.mean(axis=1)
+    # candidates: the visual triangles with the nearest centroids; the source is the one the
+    # centroid projects into (all barycentrics >= 0) at the least distance from its plane
+    k = min(32, len(tris))
+    _, cand = cKDTree(tris.mean(axis=1)).query(centre, k=k)
+    cand = np.asarray(cand).reshape(len(centre), k)
+    b = _barycentric(tris[cand], centre[:, None, :])  # (M, k, 3)
+    e1, e2 = tris[cand, 1] - tris[cand, 0], tris[cand, 2] - tris[cand, 0]
+    nrm = np.cross(e1, e2)
+    nrm /= np.maximum(np.linalg.norm(nrm, axis=-1, keepdims=True), 1e-15)
+    plane = np.abs(np.einsum("mkd,mkd->mk", centre[:, None, :] - tris[cand, 0], nrm))
+    size = np.sqrt(np.linalg.norm(np.cross(e1, e2), axis=-1))
+    score = plane + np.clip(-b, 0.0, None).sum(axis=-1) * size
+    tri = cand[np.arange(len(centre)), np.argmin(score, axis=1)]
+    bary = np.stack([_barycentric(tris[tri], corners[:, j]) for j in range(3)], axis=1)
+    uv = np.einsum("mkj,mjd->mkd", bary, vis_uv[vis_f[tri]])
+    # image rows run top to bottom, OBJ's v bottom to top (as for a rigid visual mesh)
+    uv = uv.reshape(-1, 2) * [1.0, -1.0] + [0.0, 1.0]
+    return uv, np.arange(3 * len(faces)).reshape(-1, 3)
 
 
 def flex_block(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -359,6 +416,13 @@ def _add_deformable(spec: mujoco.MjSpec, obj: ObjectSpec, name: str, pos, quat) 
     flex = spec.flexes[-1]
     flex.nodebody = [name if b == old else b for b in flex.nodebody]
     flex.vertbody = [name if b == old else b for b in flex.vertbody]
+    tc = flex_texcoords(obj)
+    if tc is not None:  # render only: the flex's physics does not read it
+        uv, corner = tc
+        flex.texcoord = uv.ravel().tolist()
+        flex.elemtexcoord = corner.ravel().tolist()
+        flex.material = _texture_material(spec, obj, name)
+        flex.rgba = [1.0, 1.0, 1.0, 1.0]
 
 
 def add_object(
@@ -437,8 +501,9 @@ def add_object(
             _add_texture(spec, obj, name, vmesh, vg)
 
 
-def _add_texture(spec: mujoco.MjSpec, obj: ObjectSpec, name: str, vmesh, vgeom) -> None:
-    """Give the visual geom ``obj``'s texture (a 2D texture + material ``name/tex``, ``name/mat``)."""
+def _texture_material(spec: mujoco.MjSpec, obj: ObjectSpec, name: str) -> str:
+    """Add ``obj``'s texture as a 2D texture + material (``name/tex``, ``name/mat``); the material's name."""
+    assert obj.texture is not None
     h, w, rgb = _decode_texture(obj.texture)
     tex = spec.add_texture()
     tex.name = f"{name}/tex"
@@ -449,10 +514,16 @@ def _add_texture(spec: mujoco.MjSpec, obj: ObjectSpec, name: str, vmesh, vgeom) 
     mat.name = f"{name}/mat"
     mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = tex.name
     mat.rgba = [1.0, 1.0, 1.0, 1.0]
+    return mat.name
+
+
+def _add_texture(spec: mujoco.MjSpec, obj: ObjectSpec, name: str, vmesh, vgeom) -> None:
+    """Give the visual geom ``obj``'s texture (a 2D texture + material ``name/tex``, ``name/mat``)."""
+    mat = _texture_material(spec, obj, name)
     # Image rows run top to bottom, OBJ's v runs bottom to top.
     uv = np.asarray(obj.visual_uv, float) * [1.0, -1.0] + [0.0, 1.0]
     vmesh.usertexcoord = uv.ravel().tolist()
-    vgeom.material = mat.name
+    vgeom.material = mat
     vgeom.rgba = np.array([0.5, 0.5, 0.5, 1.0])  # MuJoCo's default: the material's colour applies
 
 
