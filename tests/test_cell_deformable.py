@@ -153,3 +153,17 @@ def test_the_texture_does_not_touch_the_physics():
     np.testing.assert_array_equal(states[0][0], states[1][0])
     np.testing.assert_array_equal(states[0][1], states[1][1])
     assert states[0][2] == states[1][2]
+
+
+def test_side_scenes_integrate_as_the_cell():
+    """physics_spec (object settling checks) reads the workcell's options: the same as the cell's model."""
+    from simgrasp.objects.mjcf import physics_spec
+
+    side = physics_spec().compile().opt
+    c = Cell([soft_block()])
+    try:
+        cell = c.model.opt
+        for f in ("timestep", "integrator", "cone", "impratio", "noslip_iterations", "solver", "iterations"):
+            assert getattr(side, f) == getattr(cell, f), f
+    finally:
+        c.close()

@@ -88,13 +88,9 @@ def test_objects_rest_in_their_stored_pose(objs):
     import mujoco
 
     from simgrasp.objects.geometry import bounds
-    from simgrasp.objects.mjcf import add_object
+    from simgrasp.objects.mjcf import add_object, physics_spec
 
-    spec = mujoco.MjSpec()
-    spec.option.timestep = 0.002
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_DISCRETE  # the workcell's options (flex)
-    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
-    spec.option.impratio = 10
+    spec = physics_spec()  # the workcell's options
     floor = spec.worldbody.add_geom()
     floor.type = mujoco.mjtGeom.mjGEOM_PLANE
     floor.size = [20, 20, 0.1]

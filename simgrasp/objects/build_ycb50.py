@@ -97,14 +97,9 @@ def settles(obj) -> float:
     import mujoco
 
     from simgrasp.objects.geometry import bounds
-    from simgrasp.objects.mjcf import add_object
+    from simgrasp.objects.mjcf import add_object, physics_spec
 
-    spec = mujoco.MjSpec()
-    spec.option.timestep = 0.002
-    # the workcell's options (assets/workcell.xml): implicit flex elasticity, elliptic cones
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_DISCRETE
-    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
-    spec.option.impratio = 10
+    spec = physics_spec()  # the workcell's integrator, cones and timestep
     floor = spec.worldbody.add_geom()
     floor.type = mujoco.mjtGeom.mjGEOM_PLANE
     floor.size = [1, 1, 0.1]

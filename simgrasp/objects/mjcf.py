@@ -166,6 +166,22 @@ FLEX_POISSON = 0.3
 FLEX_BODY_MASS_SHARE = 1.0 / 3.0
 
 
+def physics_spec() -> mujoco.MjSpec:
+    """An empty spec with the workcell's physics options (``<option>`` of assets/workcell.xml).
+
+    For side scenes (settling tests of an object set) that must integrate as the cell does:
+    the options are read from the one file that states them, not restated.
+    """
+    import xml.etree.ElementTree as ET
+
+    from simgrasp import ASSETS
+
+    option = ET.parse(ASSETS / "workcell.xml").getroot().find("option")
+    if option is None:
+        raise ValueError(f"{ASSETS / 'workcell.xml'} has no <option> element")
+    return mujoco.MjSpec.from_string(f"<mujoco>{ET.tostring(option, encoding='unicode')}</mujoco>")
+
+
 def flex_id(model: mujoco.MjModel, name: str) -> int:
     """Id of the flex of the deformable object whose body is ``name`` (-1 if it has none)."""
     return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_FLEX, f"{name}/flex")
