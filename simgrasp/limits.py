@@ -16,6 +16,9 @@ MAX_TRIALS = 100_000
 #: Default ``--trial-timeout`` (s): about 5 x the slowest trial measured, a 55 s clutter episode
 #: (experiments/results/clutter-oracle-fixed, 2-CPU VM, 2026-12); single trials take about 1 s.
 DEFAULT_TRIAL_TIMEOUT_S = 300.0
+#: Decoded training images kept in memory (``simgrasp train --cache-mb``): a 2,000-scene
+#: simgrasp dataset's training fold is about 1,600 x 2.2 MB (640 x 480 RGB + float32 depth).
+DEFAULT_TRAIN_CACHE_MB = 4096
 #: Worker processes of one run (each holds a MuJoCo cell and, for networks, a model).
 MAX_WORKERS = 256
 

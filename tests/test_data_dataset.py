@@ -126,3 +126,24 @@ def test_bad_splits_are_errors():
         split_indices(["a", "b"], "image", (0.5, 0.6, 0.1))
     with pytest.raises(SimgraspError, match="mode"):
         split_indices(["a", "b"], "scene")
+
+
+def test_cached_reader_keeps_samples_read_only_within_its_budget(tmp_path):
+    """Decoded once and read-only (a preprocessing step that wrote into a cached image would fail),
+    up to the byte budget; beyond it samples are decoded at every read."""
+    from simgrasp.data import open_reader
+    from simgrasp.data.cache import CachedReader
+    from simgrasp.data.writer import write_sample
+
+    for i in range(3):
+        write_sample(tmp_path, Sample(rgb=np.full((8, 10, 3), 10 * i, np.uint8), depth=np.full((8, 10), 0.5, np.float32),
+                                      rects=np.zeros((1, 4, 2)), object_id="o", sample_id=f"s{i}"))
+    inner = open_reader(tmp_path)
+    one = sum(a.nbytes for a in vars(inner.load(0)).values() if isinstance(a, np.ndarray))
+    r = CachedReader(inner, max_bytes=2 * one)
+    assert r.load(0) is r.load(0)
+    with pytest.raises(ValueError):
+        r.load(0).rgb[0, 0, 0] = 1
+    r.load(1), r.load(2)
+    assert r.nbytes == 2 * one and r.load(2) is not r.load(2)  # over budget: not kept
+    assert len(r) == 3 and np.array_equal(r.load(1).rgb, inner.load(1).rgb)

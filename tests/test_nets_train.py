@@ -107,17 +107,20 @@ def test_loss_falls_and_trained_beats_untrained(data, run, capsys):
 
 
 def test_same_seed_same_weights_and_resume_continues_exactly(data, tmp_path):
-    def cfg(out, epochs, workers=0):
+    def cfg(out, epochs, workers=0, cache_mb=64):
         return TrainConfig(data=str(data), out=str(tmp_path / out), size=SIZE, epochs=epochs, batch_size=8,
-                           fractions=(0.6, 0.2, 0.2), threads=1, lr_step=1, seed=5, workers=workers)
+                           fractions=(0.6, 0.2, 0.2), threads=1, lr_step=1, seed=5, workers=workers,
+                           cache_mb=cache_mb)
 
     train(cfg("a", 2), progress=False)
     train(cfg("b", 2, workers=1), progress=False)  # augmentation is seeded per sample, not per worker
     train(cfg("c", 1), progress=False)
     train(cfg("c", 2), resume=True, progress=False)
-    a, b, c = (load_checkpoint(tmp_path / r / "last.pt").state_dict for r in "abc")
+    train(cfg("d", 2, cache_mb=0), progress=False)  # decoded images kept in memory or not: the same run
+    a, b, c, d = (load_checkpoint(tmp_path / r / "last.pt").state_dict for r in "abcd")
     assert all(torch.equal(a[k], b[k]) for k in a)
     assert all(torch.equal(a[k], c[k]) for k in a)
+    assert all(torch.equal(a[k], d[k]) for k in a)
     assert load_checkpoint(tmp_path / "c" / "last.pt").provenance["epochs"] == 2
     with pytest.raises(SimgraspError, match="already holds a run"):
         train(cfg("a", 3), resume=False, progress=False)

@@ -4,6 +4,8 @@ from __future__ import annotations
 import argparse
 import shlex
 
+from simgrasp.limits import DEFAULT_TRAIN_CACHE_MB
+
 # Imports inside the functions below are deliberate: `simgrasp --help` imports every command module,
 # so the simulator, torch and the protocols load only when the command runs.
 
@@ -63,6 +65,9 @@ def register(sub) -> None:
     p.add_argument("--no-augment", action="store_true", help="no augmentation of the training fold")
     p.add_argument("--workers", type=int, default=0, help="DataLoader workers (default 0)")
     p.add_argument("--threads", type=int, default=2, help="torch threads (default 2)")
+    p.add_argument("--cache-mb", type=int, default=DEFAULT_TRAIN_CACHE_MB,
+                   help=f"MB of decoded images kept in memory between epochs (default {DEFAULT_TRAIN_CACHE_MB}; "
+                        f"0: decode at every read; results are the same)")
     again = p.add_mutually_exclusive_group()
     again.add_argument("--resume", action="store_true",
                        help="require a run in --out to continue (default: continue one if there is one)")
@@ -96,7 +101,8 @@ def run(args: argparse.Namespace) -> int:
                       samples=args.samples, lr_step=args.lr_step, seed=args.seed, split=args.split, fractions=fractions,
                       augment=not args.no_augment, q_loss=args.q_loss, loss_mask=args.loss_mask, depth=args.depth,
                       object_map=args.object_map, width_scale=args.width_scale, width_unit=args.width_unit,
-                      select=args.select, workers=args.workers, threads=args.threads)
+                      select=args.select, workers=args.workers, threads=args.threads,
+                      cache_mb=args.cache_mb)
     command = _command_line(args)
     res = train(cfg, resume=True if args.resume else False if args.fresh else None, progress=not args.quiet,
                 command=command)

@@ -54,6 +54,7 @@ from torch.utils.data import DataLoader
 from simgrasp.data import dataset_manifest, default_depth, open_dataset
 from simgrasp.data.splits import dataset_split
 from simgrasp.errors import SimgraspError
+from simgrasp.limits import DEFAULT_TRAIN_CACHE_MB
 from simgrasp.nets.checkpoint import Checkpoint, load_checkpoint, save_checkpoint
 from simgrasp.nets.evaluate import evaluate_net, label_jaw_length
 from simgrasp.nets.losses import MASKS, Q_LOSSES, grasp_loss
@@ -105,6 +106,7 @@ class TrainConfig:
     region_frac: float | None = None  # None -> the paper's 1/4
     workers: int = 0
     threads: int | None = None  # torch threads; None leaves torch's setting
+    cache_mb: int = DEFAULT_TRAIN_CACHE_MB  # decoded images kept in memory (simgrasp.data.cache); 0: none
     extra: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -225,6 +227,10 @@ def train(cfg: TrainConfig, resume: bool | None = None, progress: bool = True,
 
     model_cfg = ModelConfig(name=cfg.model, input_mode=cfg.input_mode, variant=cfg.variant, heads=cfg.heads)
     reader = open_dataset(cfg.data, cfg.depth, cfg.object_map)
+    if cfg.cache_mb > 0 and cfg.workers == 0:  # (a loader worker process would fill its own copy)
+        from simgrasp.data.cache import CachedReader
+
+        reader = CachedReader(reader, cfg.cache_mb * 2**20)
     folds = dataset_split(reader, cfg.split, cfg.fractions, cfg.seed)
     pre_kw = {"mode": cfg.input_mode, "output_size": cfg.size}
     if cfg.region_frac is not None:
@@ -257,7 +263,7 @@ def train(cfg: TrainConfig, resume: bool | None = None, progress: bool = True,
         prev = TrainConfig.from_dict(ck.provenance.get("train_config", {}))
         mine, theirs = cfg.to_dict(), prev.to_dict()
         # the budget may grow; the lr schedule stays the one fixed when the run started
-        free = ("epochs", "samples", "lr_step", "out", "workers", "threads", "data")
+        free = ("epochs", "samples", "lr_step", "out", "workers", "threads", "data", "cache_mb")
         diff = [k for k in mine if k not in free and mine[k] != theirs.get(k)]
         if diff:
             raise SimgraspError(f"resuming {out}: settings differ from the run there: {', '.join(diff)} "
