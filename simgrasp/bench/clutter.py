@@ -18,11 +18,12 @@ only those in which the damaged object was the target or touched by the hand.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from simgrasp.bench.common import WorkerContext, attempt, context, guarded
+from simgrasp.bench.config import RunConfig, TrialContext
 from simgrasp.errors import SimgraspError
 from simgrasp.runner import TrialSpec, derive_seed
 
@@ -35,14 +36,15 @@ MAX_CONSECUTIVE_FAILURES = 3
 ATTEMPTS_FACTOR = 2
 
 
-def specs(run: dict, ctx_params: dict) -> list[TrialSpec]:
+def specs(run: RunConfig, ctx: TrialContext) -> list[TrialSpec]:
+    params, n_objects = ctx.to_dict(), run.count("n_objects")
     out = []
-    for e in range(run["episodes"]):
-        seed = derive_seed(run["seed"], "clutter", e)
+    for e in range(run.count("episodes")):
+        seed = derive_seed(run.seed, "clutter", e)
         out.append(TrialSpec(f"ep{e:03d}", seed, {
-            "context": ctx_params, "episode": e, "n_objects": run["n_objects"], "object_names": run["object_names"],
-            "max_consecutive_failures": run["max_consecutive_failures"],
-            "max_attempts": run["attempts_factor"] * run["n_objects"],
+            "context": params, "episode": e, "n_objects": n_objects, "object_names": list(run.object_names),
+            "max_consecutive_failures": run.count("max_consecutive_failures"),
+            "max_attempts": run.count("attempts_factor") * n_objects,
         }))
     return out
 
@@ -55,14 +57,14 @@ def draw_objects(names: list[str], n: int, seed: int) -> list[str]:
     return [names[i] for i in sorted(rng.choice(len(names), size=n, replace=False))]
 
 
-def run_episode(spec: TrialSpec, ctx: WorkerContext | None = None) -> dict:
+def run_episode(spec: TrialSpec, ctx: WorkerContext | None = None) -> dict[str, Any]:
     """One episode; ``ctx`` replaces the spec's worker context (a replay brings its own)."""
     p = spec.params
     meta = {"episode": p["episode"], "n_objects": p["n_objects"]}
     return guarded(meta, _episode, spec, ctx)
 
 
-def _episode(spec: TrialSpec, ctx: WorkerContext | None = None) -> dict:
+def _episode(spec: TrialSpec, ctx: WorkerContext | None = None) -> dict[str, Any]:
     from simgrasp.bench.world import clear_after_grasp, clutter_scene
     from simgrasp.errors import SimulationError
 
@@ -75,8 +77,8 @@ def _episode(spec: TrialSpec, ctx: WorkerContext | None = None) -> dict:
     cell, dump = clutter_scene(ctx, [ctx.objects[n] for n in names], derive_seed(spec.seed, "dump"))
     remaining = [n for n in names if n in set(dump["in_workspace"])]
     left = [n for n in names if n not in remaining]
-    log: list[dict] = []
-    failure: dict = {}
+    log: list[dict[str, Any]] = []
+    failure: dict[str, Any] = {}
     consecutive = 0
     end = None
     counts = dict(successes=0, removed=0, collisions=0, drops=0, damage=0, damage_touched=0, ik_failures=0,
@@ -89,31 +91,32 @@ def _episode(spec: TrialSpec, ctx: WorkerContext | None = None) -> dict:
             end = "max_attempts"
             break
         k = len(log)
-        rec = attempt(ctx, cell, None, derive_seed(spec.seed, "attempt", k), f"{spec.id}-a{k:02d}", calib_seed=spec.seed,
-                      history=log)
-        if rec.get("no_grasp"):
+        a = attempt(ctx, cell, None, derive_seed(spec.seed, "attempt", k), f"{spec.id}-a{k:02d}", calib_seed=spec.seed,
+                    history=log)
+        if a.no_grasp:
             end = "no_grasp"
             break
-        if rec.get("policy_error"):
-            # Not an attempt (nothing was executed); the policy would most likely fail again.
+        rec = a.to_record()
+        if a.outcome is None:
+            # The policy failed: not an attempt (nothing was executed); it would most likely fail again.
             counts["policy_errors"] += 1
             failure = {k: rec[k] for k in ("status", "policy_error", "error", "traceback")}
             end = "policy_error"
             break
+        o = a.outcome
         rec["attempt"] = k
-        ok = bool(rec.get("success"))
-        counts["successes"] += ok
-        counts["collisions"] += bool(rec.get("collision"))
-        counts["drops"] += bool(rec.get("drop"))
-        counts["damage"] += bool(rec.get("damage"))
+        counts["successes"] += bool(o.success)
+        counts["collisions"] += bool(o.collision)
+        counts["drops"] += bool(o.drop)
+        counts["damage"] += bool(o.damage)
         # The cell flags any damaged object, including one crushed by the pile's own
         # weight; this counts only damage to an object the hand touched.
-        extra = rec.get("extra") or {}
-        rec["damage_touched"] = bool(set(extra.get("damaged") or []) & (set(extra.get("touched") or []) | {rec.get("target")}))
+        touched = set(o.extra.get("touched") or []) | {o.target}
+        rec["damage_touched"] = bool(set(o.extra.get("damaged") or []) & touched)
         counts["damage_touched"] += rec["damage_touched"]
-        counts["ik_failures"] += bool(rec.get("ik_failure"))
-        counts["sim_errors"] += bool(rec.get("sim_error"))
-        if rec.get("sim_error"):
+        counts["ik_failures"] += bool(o.ik_failure)
+        counts["sim_errors"] += bool(o.sim_error)
+        if o.sim_error:
             log.append(rec)
             end = "sim_error"  # the scene is no longer trustworthy
             break
@@ -131,7 +134,7 @@ def _episode(spec: TrialSpec, ctx: WorkerContext | None = None) -> dict:
             break
         for n in gone:
             remaining.remove(n)
-        if ok:
+        if o.success:
             counts["removed"] += len(gone)
         pushed = [n for n in remaining if not cell.in_workspace(n)]
         for n in pushed:
@@ -141,7 +144,7 @@ def _episode(spec: TrialSpec, ctx: WorkerContext | None = None) -> dict:
         rec["removed_objects"] = gone
         rec["pushed_out"] = pushed
         log.append(rec)
-        consecutive = 0 if ok else consecutive + 1
+        consecutive = 0 if o.success else consecutive + 1
         if consecutive >= p["max_consecutive_failures"]:
             end = "consecutive_failures"
     return {
@@ -161,8 +164,8 @@ def _episode(spec: TrialSpec, ctx: WorkerContext | None = None) -> dict:
     }
 
 
-def run(run_cfg: dict, ctx_params: dict, out_dir: Path, opts: RunOptions) -> dict:
+def run(run_cfg: RunConfig, ctx: TrialContext, out_dir: Path, opts: RunOptions) -> dict[str, Any]:
     from simgrasp.bench.protocol import execute
 
-    return execute(run_cfg, specs(run_cfg, ctx_params), run_episode, out_dir, opts,
+    return execute(run_cfg, specs(run_cfg, ctx), run_episode, out_dir, opts,
                    score=lambda ep: (int(ep.get("successes", 0)), int(ep.get("attempts", 0))))

@@ -14,21 +14,34 @@ import multiprocessing as mp
 import re
 import time
 import traceback
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, Protocol
 
-import numpy as np
-
+from simgrasp.bench.config import PICTURE_RATE_FAILURE, PICTURE_RATE_SUCCESS, TrialContext
+from simgrasp.bench.record import Attempt, rounded
 from simgrasp.errors import PolicyError, SimgraspError
+from simgrasp.grasp.grasp import WorldGrasp
 from simgrasp.runner import derive_seed
+
+if TYPE_CHECKING:
+    from simgrasp.objects.spec import ObjectSpec
+    from simgrasp.observation import Observation
+    from simgrasp.sensors import SensorModel
+    from simgrasp.simulation import Cell, CellConfig
 
 # The simulator, sensors and policies are imported inside the functions: the CLI reaches this module
 # (through the protocols' defaults) when it starts, and a worker needs them only once it runs a trial.
 
-#: Share of trials whose observation and grasp are kept for pictures (successes, failures).
-PICTURE_RATE_SUCCESS = 0.04
-PICTURE_RATE_FAILURE = 0.30
+__all__ = ["PICTURE_RATE_FAILURE", "PICTURE_RATE_SUCCESS", "Attempt", "Planner", "WorkerContext", "attempt",
+           "context", "guarded", "load_objects", "picture_wanted", "policy_error", "rounded", "safe_name"]
+
+
+class Planner(Protocol):
+    """What a protocol asks of a policy: grasps for an observation, best first (a replay's recorded policy too)."""
+
+    def plan(self, obs: Observation, cell: Cell) -> list[WorldGrasp]: ...
 
 
 def safe_name(text: str) -> str:
@@ -56,39 +69,35 @@ class WorkerContext:
     """The policy and objects of one run, built once per worker process."""
 
     key: str
-    params: dict
-    policy: Any
-    objects: dict[str, Any]
-    cells: dict[str, Any] = field(default_factory=dict)
+    params: TrialContext
+    policy: Planner
+    objects: dict[str, ObjectSpec]
+    cells: dict[str, Cell] = field(default_factory=dict)
 
     @property
-    def cell_config(self) -> Any:
+    def cell_config(self) -> CellConfig:
         """The cell's configuration for this run (its grasp force)."""
-        from simgrasp import gripper
         from simgrasp.simulation import CellConfig
 
-        return CellConfig(grasp_force=float(self.params.get("grasp_force", gripper.DEFAULT_GRASP_FORCE)))
+        return CellConfig(grasp_force=self.params.force)
 
     @property
-    def sensor(self) -> Any:
+    def sensor(self) -> SensorModel:
         """The run's :class:`~simgrasp.sensors.SensorModel` (a run config without one: the default)."""
-        from simgrasp.sensors import SensorModel
-
-        return SensorModel.from_dict(self.params.get("sensor"))
+        return self.params.sensor_model
 
     @property
     def max_candidates(self) -> int:
-        """How many of the policy's grasps may be tried in order (:mod:`simgrasp.selection`); a run config
-        from before the setting existed executed only the first."""
-        return int(self.params.get("max_candidates", 1))
+        """How many of the policy's grasps may be tried in order (:mod:`simgrasp.selection`)."""
+        return self.params.candidates
 
     @property
     def policy_settings(self) -> dict | None:
-        return (self.params.get("policy") or {}).get("settings")
+        return self.params.policy.settings
 
     @property
     def pictures(self) -> Path | None:
-        d = self.params.get("pictures_dir")
+        d = self.params.pictures_dir
         return Path(d) if d else None
 
 
@@ -96,23 +105,24 @@ _CONTEXTS: dict[str, WorkerContext] = {}
 
 
 def context(params: dict) -> WorkerContext:
-    """The cached :class:`WorkerContext` for ``params`` (policy spec, objects, mu, width)."""
-    from simgrasp.policies.registry import PolicySpec, build_policy
+    """The cached :class:`WorkerContext` for ``params`` (a :class:`TrialContext` as a spec carries it)."""
+    from simgrasp.policies.registry import build_policy
 
     key = json.dumps(params, sort_keys=True)
     ctx = _CONTEXTS.get(key)
     if ctx is None:
-        policy = build_policy(PolicySpec.from_dict(params["policy"]), mu=params["mu"], width=params["width"])
-        if params.get("suppress_failed"):
+        tc = TrialContext.from_dict(params)
+        policy: Planner = build_policy(tc.policy, mu=tc.mu, width=tc.width)
+        if tc.suppress_failed:
             policy = with_suppression(policy)
-        objects = {o.name: o for o in load_objects(params["objects"])}
+        objects = {o.name: o for o in load_objects(tc.objects)}
         if len(_CONTEXTS) > 8:  # a mu sweep makes one per mu; never let them pile up
             _CONTEXTS.clear()
-        ctx = _CONTEXTS[key] = WorkerContext(key, params, policy, objects)
+        ctx = _CONTEXTS[key] = WorkerContext(key, tc, policy, objects)
     return ctx
 
 
-def with_suppression(policy: Any) -> Any:
+def with_suppression(policy: Planner) -> Planner:
     """``policy`` leaving out the image regions of failed grasps (``--suppress-failed``); image policies only."""
     from simgrasp.policies.image import DetectorPolicy
     from simgrasp.policies.suppress import SuppressConfig
@@ -124,7 +134,7 @@ def with_suppression(policy: Any) -> Any:
     return policy
 
 
-def guarded(meta: dict, fn, *args) -> dict:
+def guarded(meta: dict[str, Any], fn: Callable[..., dict[str, Any]], *args: object) -> dict[str, Any]:
     """``fn(*args)`` with ``meta`` (object, pose...) added; a crash becomes a recorded failure.
 
     The runner records crashes too, but without knowing the trial's object;
@@ -142,42 +152,30 @@ def guarded(meta: dict, fn, *args) -> dict:
     return rec
 
 
-def picture_wanted(seed: int, success: bool, params: dict) -> bool:
+def picture_wanted(seed: int, success: bool, params: TrialContext) -> bool:
     """Deterministic sample (from the trial seed) of the attempts whose pictures are kept."""
     u = derive_seed(seed, "picture") / 2.0**32
-    rate = params.get("picture_rate_success", PICTURE_RATE_SUCCESS) if success else params.get(
-        "picture_rate_failure", PICTURE_RATE_FAILURE)
-    return u < rate
+    return u < (params.picture_rate_success if success else params.picture_rate_failure)
 
 
-def rounded(x: Any, digits: int = 6) -> Any:
-    """``x`` with every float rounded (micrometres, micro-newtons): smaller trials.jsonl, same meaning."""
-    if isinstance(x, float):
-        return round(x, digits) if np.isfinite(x) else None
-    if isinstance(x, dict):
-        return {k: rounded(v, digits) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [rounded(v, digits) for v in x]
-    return x
-
-
-def policy_error(exc: BaseException, target: str | None) -> dict:
-    """The record of an attempt whose policy raised (or broke its contract: :class:`PolicyError`).
+def policy_error(exc: BaseException, target: str | None) -> Attempt:
+    """The attempt whose policy raised (or broke its contract: :class:`PolicyError`).
 
     ``sys.exit()`` and ``KeyboardInterrupt`` raised by a detector land here too:
     they end that trial, not the run.
     """
     msg = str(exc) if isinstance(exc, PolicyError) else f"{type(exc).__name__}: {exc}"
-    return {"success": False, "policy_error": True, "status": "policy_error", "target": target,
-            "error": msg, "traceback": traceback.format_exc(limit=-10)}  # the innermost frames: the detector's
+    return Attempt(target, policy_error=msg,
+                   traceback=traceback.format_exc(limit=-10))  # the innermost frames: the detector's
 
 
-def attempt(ctx: WorkerContext, cell: Any, target: str | None, seed: int, pic_id: str,
-            calib_seed: int | None = None, history: list[dict] | None = None) -> dict:
-    """Observe through the run's sensor model, plan, execute the first reachable grasp; one JSON-ready record.
+def attempt(ctx: WorkerContext, cell: Cell, target: str | None, seed: int, pic_id: str,
+            calib_seed: int | None = None, history: list[dict] | None = None) -> Attempt:
+    """Observe through the run's sensor model, plan, execute the first reachable grasp.
 
     Of the policy's grasps (best first) the first of ``ctx.max_candidates`` that the cell can
-    reach is executed (:func:`simgrasp.selection.choose`); the record keeps its ``rank``, why
+    reach is executed (:func:`simgrasp.selection.choose`); the attempt keeps the cell's
+    :class:`~simgrasp.outcome.Outcome` and, for the record, the grasp's ``rank``, why
     the ones before it were ``skipped``, the policy's own opening before the hand's clip
     (``w_o_raw``, ``w_o_clip``), the plug-in's settings, and the grasped object's pose and
     width across the executed grasp line (:mod:`simgrasp.bench.facts`).
@@ -204,13 +202,10 @@ def attempt(ctx: WorkerContext, cell: Any, target: str | None, seed: int, pic_id
             raise  # in the main process (workers=0) it is the user's Ctrl-C
         return policy_error(exc, target)
     plan_time = time.perf_counter() - t0
-    rec: dict[str, Any] = {"plan_time": round(plan_time, 6)}
-    plan_info = getattr(ctx.policy, "plan_info", None)  # what a searching policy (the ceiling oracle) did
-    if plan_info is not None:
-        rec["plan_info"] = plan_info
+    # what a searching policy (the ceiling oracle) did
+    out = Attempt(target, plan_time=round(plan_time, 6), plan_info=getattr(ctx.policy, "plan_info", None))
     if not grasps:
-        rec.update(success=False, no_grasp=True, status="no_grasp", target=target)
-        return rec
+        return out
     from simgrasp.bench.facts import aimed_at, object_facts, snapshot
     from simgrasp.policies.base import MAX_OPENING
     from simgrasp.selection import choose
@@ -219,34 +214,29 @@ def attempt(ctx: WorkerContext, cell: Any, target: str | None, seed: int, pic_id
     g = choice.grasp
     snap = snapshot(cell, [target] if target is not None else
                     [n for n in cell.active_objects() if cell.in_workspace(n)])
-    outcome = cell.execute(g, target)
-    rec.update(outcome.to_dict())
-    # The outcome's wall time covers execution only; the runner stamps the whole trial's.
-    rec["execute_time"] = rec.pop("wall_time", None)
-    rec["grasp"] = g.to_dict()
-    rec["n_candidates"] = len(grasps)
-    rec.update(choice.to_record())
-    rec["w_o_raw"] = g.proposed_width_open
-    rec["w_o_clip"] = MAX_OPENING
-    rec["policy_settings"] = ctx.policy_settings
+    outcome = out.outcome = cell.execute(g, target)
+    facts = out.facts
+    facts["grasp"] = g.to_dict()
+    facts["n_candidates"] = len(grasps)
+    facts.update(choice.to_record())
+    facts["w_o_raw"] = g.proposed_width_open
+    facts["w_o_clip"] = MAX_OPENING
+    facts["policy_settings"] = ctx.policy_settings
     measured = target or outcome.target or aimed_at(snap, g)
-    rec.update(object_facts(snap, measured, g))
+    facts.update(object_facts(snap, measured, g))
     if target is None:
-        rec["object_measured"] = measured
+        facts["object_measured"] = measured
     try:
         from simgrasp.grasp.world import to_image
 
         ig = to_image(g, obs.camera)
-        rec["image_grasp"] = {k: round(float(v), 3) for k, v in vars(ig).items() if v is not None}
+        facts["image_grasp"] = {k: round(float(v), 3) for k, v in vars(ig).items() if v is not None}
     except (SimgraspError, ValueError, FloatingPointError):
         ig = None
-    if ig is not None and ctx.pictures is not None and picture_wanted(seed, bool(rec.get("success")), ctx.params):
+    if ig is not None and ctx.pictures is not None and picture_wanted(seed, outcome.success, ctx.params):
         from simgrasp.bench.pictures import save_observation
 
-        rec["picture"] = save_observation(ctx.pictures / f"{safe_name(pic_id)}.obs.png", obs.rgb, ig)
-    rec = rounded(rec)
-    # The executed grasp at full precision (JSON floats round-trip exactly): a replay
-    # (simgrasp.bench.replay) must execute the very same grasp, and contact dynamics can
-    # turn a micrometre of difference into another outcome.
-    rec["grasp_exact"] = g.to_dict()
-    return rec
+        facts["picture"] = save_observation(ctx.pictures / f"{safe_name(pic_id)}.obs.png", obs.rgb, ig)
+    # The executed grasp at full precision: a replay (simgrasp.bench.replay) executes the very same grasp.
+    out.grasp_exact = g.to_dict()
+    return out

@@ -7,9 +7,11 @@ paired comparisons, not different luck.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from simgrasp.bench import single
+from simgrasp.bench.config import RunConfig, TrialContext
+from simgrasp.errors import SimgraspError
 from simgrasp.runner import TrialSpec
 
 if TYPE_CHECKING:
@@ -23,16 +25,17 @@ def mu_key(mu: float) -> str:
     return f"{mu:g}"
 
 
-def specs(run: dict, ctx_params: dict) -> list[TrialSpec]:
+def specs(run: RunConfig, ctx: TrialContext) -> list[TrialSpec]:
+    if not run.mus:
+        raise SimgraspError("the mu-sweep run config has no 'mus'")
     out = []
-    for mu in run["mus"]:
-        ctx = dict(ctx_params, mu=mu)
-        for s in single.specs(run, ctx, id_prefix=f"mu{mu_key(mu)}-"):
+    for mu in run.mus:
+        for s in single.specs(run, ctx.with_mu(mu), id_prefix=f"mu{mu_key(mu)}-"):
             out.append(TrialSpec(s.id, s.seed, dict(s.params, mu_key=mu_key(mu)), group=s.group))
     return out
 
 
-def run(run_cfg: dict, ctx_params: dict, out_dir: Path, opts: RunOptions) -> dict:
+def run(run_cfg: RunConfig, ctx: TrialContext, out_dir: Path, opts: RunOptions) -> dict[str, Any]:
     from simgrasp.bench.protocol import execute
 
-    return execute(run_cfg, specs(run_cfg, ctx_params), single.run_trial, out_dir, opts)
+    return execute(run_cfg, specs(run_cfg, ctx), single.run_trial, out_dir, opts)

@@ -6,8 +6,10 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from simgrasp.bench import runfolder
+from simgrasp.bench.config import RunConfig
 from simgrasp.bench.summary import SUMMARIZERS
 from simgrasp.limits import DEFAULT_TRIAL_TIMEOUT_S
 from simgrasp.runner import TrialSpec, read_results, run_trials
@@ -29,7 +31,7 @@ class RunOptions:
     progress: bool = True
     trial_timeout: float | None = DEFAULT_TRIAL_TIMEOUT_S
     restart: bool = False
-    identity: dict | None = None
+    identity: dict[str, Any] | None = None
     videos: int | None = None  # films of example trials in the report (None: the report's bound)
     backend: str = "local"  # local processes or a Ray cluster (simgrasp.runner.BACKENDS)
     ray_address: str | None = None  # an existing Ray cluster to join (None: start a local one)
@@ -49,28 +51,28 @@ def plan(protocol: str, todo: int, workers: int) -> str | None:
             f"(~{per:g} s per trial per worker); interrupt any time, the same command resumes")
 
 
-def execute(run: dict, specs: list[TrialSpec], fn: Callable[[TrialSpec], dict], out_dir: Path, opts: RunOptions,
-            score: Callable[[dict], tuple[int, int]] | None = None) -> dict:
+def execute(run: RunConfig, specs: list[TrialSpec], fn: Callable[[TrialSpec], dict[str, Any]], out_dir: Path,
+            opts: RunOptions, score: Callable[[dict[str, Any]], tuple[int, int]] | None = None) -> dict[str, Any]:
     """Run ``specs`` into ``out_dir``; write summary.json and timing.json; return the summary.
 
     The report (report.md and .html, plots, pictures, videos) is the command's next step
     (:func:`simgrasp.bench.report.write_report`): it replays trials, so it sits above the protocols.
     """
-    out_dir = runfolder.prepare(out_dir, run, opts.command, identity=opts.identity, restart=opts.restart)
+    out_dir = runfolder.prepare(out_dir, run.to_dict(), opts.command, identity=opts.identity, restart=opts.restart)
     ids = {s.id for s in specs}
     kept = len(ids & set(read_results(out_dir / runfolder.TRIALS)))
     todo = len(specs) - kept
     if kept:
         print(f"resuming {out_dir}: kept {kept} of {len(specs)} trials, {todo} to run", file=sys.stderr)
-    line = plan(run["protocol"], todo, opts.workers)
+    line = plan(run.protocol, todo, opts.workers)
     if line:
         print(line, file=sys.stderr)
     t0 = time.perf_counter()
-    records = run_trials(specs, fn, out_dir / runfolder.TRIALS, workers=opts.workers, desc=run["protocol"],
+    records = run_trials(specs, fn, out_dir / runfolder.TRIALS, workers=opts.workers, desc=run.protocol,
                          progress=opts.progress, score=score, trial_timeout=opts.trial_timeout, isolate=True,
                          backend=opts.backend, ray_address=opts.ray_address, outputs=("context.pictures_dir",))
     wall = time.perf_counter() - t0
-    summary = SUMMARIZERS[run["protocol"]](records, run)
+    summary = SUMMARIZERS[run.protocol](records, run)
     runfolder.write_json(out_dir / runfolder.SUMMARY, summary)
     trial_times = [float(r.get("wall_time", 0.0)) for r in records]
     timing = {

@@ -26,6 +26,7 @@ import numpy as np
 
 from simgrasp.bench import clutter, mu_sweep, runfolder, single
 from simgrasp.bench.common import WorkerContext, load_objects
+from simgrasp.bench.config import RunConfig, TrialContext
 from simgrasp.bench.identity import folder_digest
 from simgrasp.bench.summary import kind
 from simgrasp.errors import SimgraspError
@@ -69,7 +70,7 @@ class RecordedPolicy:
     def plan(self, obs: Any, cell: Any) -> list[WorldGrasp]:
         k = self.k
         self.k += 1
-        a = self.attempts[k] if k < len(self.attempts) else {"no_grasp": True}
+        a: dict[str, Any] = self.attempts[k] if k < len(self.attempts) else {"no_grasp": True}
         g = None
         if not a.get("no_grasp"):
             d = a.get("grasp_exact")
@@ -153,32 +154,23 @@ def load(run_dir: Path, trial_id: str) -> tuple[dict, dict]:
     return cfg, records[trial_id]
 
 
-#: Worker-context settings that a run config records and a trial's physics depends on.
-CONTEXT_KEYS = ("policy", "objects", "mu", "width", "grasp_force", "sensor", "max_candidates")
+def _spec(run: RunConfig, trial_id: str) -> tuple[TrialSpec, Callable[..., dict[str, Any]]]:
+    """The trial's spec, rebuilt by the protocol from the run config, and its trial function.
 
-
-def context_params(run: dict) -> dict:
-    """The worker context of a replay: the run's own settings (grasp force, sensor...), no pictures.
-
-    A setting missing from an older run config falls back to the context's default,
-    as it did when that run was made.
+    The worker context is the run's own (grasp force, sensor...), without pictures; a setting
+    missing from an older run config falls back to the context's default, as it did when that
+    run was made.
     """
-    return {k: run[k] for k in CONTEXT_KEYS if k in run} | {"pictures_dir": None}
-
-
-def _spec(run: dict, trial_id: str) -> tuple[TrialSpec, Callable]:
-    """The trial's spec, rebuilt by the protocol from the run config, and its trial function."""
-
-    proto = run.get("protocol")
-    ctx = context_params(run)
-    if proto == "single":
+    ctx = run.context(pictures_dir=None)
+    fn: Callable[..., dict[str, Any]]
+    if run.protocol == "single":
         specs, fn = single.specs(run, ctx), single.run_trial
-    elif proto == "mu-sweep":
+    elif run.protocol == "mu-sweep":
         specs, fn = mu_sweep.specs(run, ctx), single.run_trial
-    elif proto == "clutter":
+    elif run.protocol == "clutter":
         specs, fn = clutter.specs(run, ctx), clutter.run_episode
     else:
-        raise SimgraspError(f"cannot replay protocol {proto!r}")
+        raise SimgraspError(f"cannot replay protocol {run.protocol!r}")
     for s in specs:
         if s.id == trial_id:
             return s, fn
@@ -193,19 +185,19 @@ def replay(run_dir: Path, trial_id: str, on_plan: PlanHook | None = None, object
     """
 
     cfg, rec = load(run_dir, trial_id)
-    run = cfg["run"]
+    run = RunConfig.from_dict(cfg["run"])
     spec, fn = _spec(run, trial_id)
     if rec.get("seed") is not None and int(rec["seed"]) != spec.seed:
         raise SimgraspError(f"trial {trial_id}: recorded seed {rec['seed']} is not the seed the run config gives "
                             f"({spec.seed}); the record does not belong to this config")
-    if run.get("objects_sha256"):
-        if folder_digest(Path(run["objects"])) != run["objects_sha256"]:
-            raise SimgraspError(f"the object folder {run['objects']} changed since the run: its trials cannot be "
+    if run.objects_sha256:
+        if folder_digest(Path(run.objects)) != run.objects_sha256:
+            raise SimgraspError(f"the object folder {run.objects} changed since the run: its trials cannot be "
                                 f"replayed")
     if objects is None:
-        objects = {o.name: o for o in load_objects(run["objects"])}
+        objects = {o.name: o for o in load_objects(run.objects)}
     policy = RecordedPolicy(rec, on_plan)
-    params = dict(spec.params["context"])
+    params = TrialContext.from_dict(spec.params["context"])
     ctx = WorkerContext(f"replay:{trial_id}", params, policy, objects)
     try:
         new = dict(fn(spec, ctx))

@@ -9,11 +9,12 @@ the mu sweep and the width ablation see exactly the same scenes.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from simgrasp.bench.common import WorkerContext, attempt, context, guarded, safe_name
+from simgrasp.bench.config import RunConfig, TrialContext
 from simgrasp.errors import SimgraspError
 from simgrasp.runner import TrialSpec, derive_seed
 
@@ -33,16 +34,17 @@ def trial_plan(names: list[str], trials: int) -> list[tuple[str, int]]:
     return [(names[k % n], k // n) for k in range(trials)]
 
 
-def specs(run: dict, ctx_params: dict, id_prefix: str = "") -> list[TrialSpec]:
+def specs(run: RunConfig, ctx: TrialContext, id_prefix: str = "") -> list[TrialSpec]:
+    params = ctx.to_dict()
     out = []
-    for name, pose in trial_plan(run["object_names"], run["trials"]):
+    for name, pose in trial_plan(list(run.object_names), run.count("trials")):
         tid = f"{id_prefix}{safe_name(name)}-p{pose:02d}"
-        out.append(TrialSpec(tid, pose_seed(run["seed"], name, pose),
-                             {"context": ctx_params, "object": name, "pose": pose}, group=f"{id_prefix}{name}"))
+        out.append(TrialSpec(tid, pose_seed(run.seed, name, pose),
+                             {"context": params, "object": name, "pose": pose}, group=f"{id_prefix}{name}"))
     return out
 
 
-def run_trial(spec: TrialSpec, ctx: WorkerContext | None = None) -> dict:
+def run_trial(spec: TrialSpec, ctx: WorkerContext | None = None) -> dict[str, Any]:
     """One single-object grasp: reset, place the object at its seeded pose, settle, observe, plan, execute.
 
     ``ctx``: the worker context to use instead of the one built from the spec (a replay
@@ -56,18 +58,18 @@ def run_trial(spec: TrialSpec, ctx: WorkerContext | None = None) -> dict:
     if obj is None:  # the set was edited under a running (or resumed) run: stop, do not record junk
         raise SimgraspError(f"object {name!r} is no longer in {spec.params['context']['objects']}: "
                             f"the object set changed since this run started; start a new run (--out)")
-    meta = {"object": name, "category": getattr(obj, "category", None), "pose": spec.params["pose"]}
+    meta: dict[str, Any] = {"object": name, "category": getattr(obj, "category", None), "pose": spec.params["pose"]}
     if "mu_key" in spec.params:
         meta["mu_key"] = spec.params["mu_key"]
 
-    def trial() -> dict:
+    def trial() -> dict[str, Any]:
         cell = single_object_scene(ctx, obj, np.random.default_rng(spec.seed))
-        return attempt(ctx, cell, name, spec.seed, spec.id)
+        return attempt(ctx, cell, name, spec.seed, spec.id).to_record()
 
     return guarded(meta, trial)
 
 
-def run(run_cfg: dict, ctx_params: dict, out_dir: Path, opts: RunOptions) -> dict:
+def run(run_cfg: RunConfig, ctx: TrialContext, out_dir: Path, opts: RunOptions) -> dict[str, Any]:
     from simgrasp.bench.protocol import execute
 
-    return execute(run_cfg, specs(run_cfg, ctx_params), run_trial, out_dir, opts)
+    return execute(run_cfg, specs(run_cfg, ctx), run_trial, out_dir, opts)

@@ -8,7 +8,9 @@ from __future__ import annotations
 
 from collections import defaultdict
 from collections.abc import Iterable
+from typing import Any
 
+from simgrasp.bench.config import RunConfig
 from simgrasp.bench.width_stats import run_width_correlation
 from simgrasp.runner import ERROR_STATUSES
 
@@ -103,13 +105,13 @@ def group(records: Iterable[dict], key: str) -> dict[str, dict]:
     return {k: count(v) for k, v in sorted(groups.items())}
 
 
-def summarize_single(records: list[dict], config: dict) -> dict:
+def summarize_single(records: list[dict], config: RunConfig) -> dict:
     """Single-object protocol: totals, per object and per category."""
     return {
         "protocol": "single",
-        "policy": config["policy"]["name"],
-        "width": config["width"],
-        "mu": config["mu"],
+        "policy": config.policy.name,
+        "width": config.width,
+        "mu": config.mu,
         "total": count(records),
         "per_object": group(records, "object"),
         "per_category": group(records, "category"),
@@ -118,14 +120,14 @@ def summarize_single(records: list[dict], config: dict) -> dict:
     }
 
 
-def summarize_mu_sweep(records: list[dict], config: dict) -> dict:
+def summarize_mu_sweep(records: list[dict], config: RunConfig) -> dict:
     """mu sweep: totals per mu (keys are the mu values as text, e.g. "0.4")."""
     per_mu = group(records, "mu_key")
     return {
         "protocol": "mu-sweep",
-        "policy": config["policy"]["name"],
-        "width": config["width"],
-        "mus": config["mus"],
+        "policy": config.policy.name,
+        "width": config.width,
+        "mus": list(config.mus or ()),
         "per_mu": per_mu,
         "per_mu_category": {
             mu: group([r for r in records if r.get("mu_key") == mu], "category") for mu in per_mu
@@ -140,7 +142,7 @@ EPISODE_KEYS = ("attempts", "successes", "removed", "collisions", "drops", "dama
 
 def episode_row(ep: dict) -> dict:
     """One clutter episode's line of the summary, from its record."""
-    row = {k: int(ep.get(k, 0)) for k in EPISODE_KEYS}
+    row: dict[str, Any] = {k: int(ep.get(k, 0)) for k in EPISODE_KEYS}
     row["id"] = ep["id"]
     row["n_objects"] = int(ep.get("n_objects", 0))
     row["end_reason"] = ep.get("end_reason") or ("crash" if ep.get("crash") else "unknown")
@@ -149,7 +151,7 @@ def episode_row(ep: dict) -> dict:
     return row
 
 
-def summarize_clutter(records: list[dict], config: dict) -> dict:
+def summarize_clutter(records: list[dict], config: RunConfig) -> dict:
     """Clutter removal: per episode and overall (GSR = successes / attempts, DR = removed / objects)."""
     rows = [episode_row(r) for r in records]
     tot = {k: sum(r[k] for r in rows) for k in EPISODE_KEYS}
@@ -164,9 +166,9 @@ def summarize_clutter(records: list[dict], config: dict) -> dict:
     attempts = [a for r in records for a in r.get("attempt_log", [])]
     return {
         "protocol": "clutter",
-        "policy": config["policy"]["name"],
-        "width": config["width"],
-        "mu": config["mu"],
+        "policy": config.policy.name,
+        "width": config.width,
+        "mu": config.mu,
         "total": tot,
         "attempts": count(attempts),
         "width_correlation": run_width_correlation(attempts, config, object_key="object_measured"),

@@ -81,7 +81,7 @@ class Sink:
         if self.suffix not in (".mp4", ".avi", ".gif", ".webp"):
             raise SimgraspError(f"video {self.path}: use .mp4, .avi, .gif or .webp")
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._writer = None
+        self._writer: Any = None  # cv2.VideoWriter, opened at the first frame
         self._frames: list = []
         self._n = 0
         self.frames_written = 0
@@ -104,7 +104,8 @@ class Sink:
             # mp4v (MPEG-4 part 2) is in every OpenCV build; trying H.264 first only fills stderr
             # with FFmpeg's complaints where its encoder is missing (the pip wheels).
             for fourcc in ("mp4v",) if self.suffix == ".mp4" else ("MJPG",):
-                wr = cv2.VideoWriter(str(self.path), cv2.VideoWriter_fourcc(*fourcc), self.fps / self.stride, (w, h))
+                code = cv2.VideoWriter_fourcc(*fourcc)  # type: ignore[attr-defined]  # missing from cv2's stubs
+                wr = cv2.VideoWriter(str(self.path), code, self.fps / self.stride, (w, h))
                 if wr.isOpened():
                     self._writer = wr
                     break
@@ -192,10 +193,12 @@ class Film:
         self.sinks = sinks
         self.title = title
         self.stride = max(1, int(stride))
-        self.cell = None
-        self._side = self._inset = None
+        self.cell: Any = None
+        self._side: Any = None  # mujoco.Renderer, made for the first attempt's cell
+        self._inset: Any = None
         self._cache: dict = {}
-        self._grasp = self._image_grasp = None
+        self._grasp: Any = None
+        self._image_grasp: Any = None
         self._label = ""
         self._series: list[tuple[float, float, float]] = []
         self._t_attempt = 0.0

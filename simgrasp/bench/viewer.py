@@ -59,8 +59,8 @@ class Watch:
 
             launch = mujoco.viewer.launch_passive
         self.launch, self.clock, self.sleep = launch, clock, sleep
-        self.handle = None
-        self.cell = None
+        self.handle: Any = None  # mujoco.viewer's handle, once the first attempt launched it
+        self.cell: Any = None
         self._t_wall = self._t_sim = 0.0
         self._next = 0.0
         self.syncs = 0

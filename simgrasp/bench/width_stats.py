@@ -23,10 +23,14 @@ from __future__ import annotations
 
 from collections import defaultdict
 from collections.abc import Iterable
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from simgrasp.gripper import MAX_WIDTH
+
+if TYPE_CHECKING:
+    from simgrasp.bench.config import RunConfig
 
 #: Fewest points a correlation is reported over.
 MIN_POINTS = 3
@@ -70,7 +74,7 @@ def width_correlation(records: Iterable[dict], widths: dict[str, float] | None,
     line = [(w, ow) for _, w, ow in rows if ow is not None]
     out["r_line"] = _pearson([w for w, _ in line], [ow for _, ow in line])
     if widths:
-        known = [(o, w) for o, w, _ in rows if o in widths]
+        known: list[tuple[str, float]] = [(o, w) for o, w, _ in rows if o in widths and w is not None]
         cap = lambda o: min(widths[o], MAX_WIDTH)  # noqa: E731
         out["r_trials"] = _pearson([w for _, w in known], [cap(o) for o, _ in known])
         per: dict[str, list[float]] = defaultdict(list)
@@ -82,8 +86,8 @@ def width_correlation(records: Iterable[dict], widths: dict[str, float] | None,
     return out
 
 
-def run_width_correlation(records: list[dict], run: dict, object_key: str = "object") -> dict:
-    """:func:`width_correlation` for a bench run, the widths from the run's object set (``run["objects"]``).
+def run_width_correlation(records: list[dict], run: RunConfig, object_key: str = "object") -> dict:
+    """:func:`width_correlation` for a bench run, the widths from the run's object set (``run.objects``).
 
     A set that cannot be loaded any more (a folder since removed) leaves the
     spec-based correlations None rather than failing the summary.
@@ -91,7 +95,7 @@ def run_width_correlation(records: list[dict], run: dict, object_key: str = "obj
     from simgrasp.errors import SimgraspError
 
     widths = None
-    name = run.get("objects")
+    name = run.objects
     if name:
         try:
             from simgrasp.objects.library import load_object_set

@@ -5,18 +5,23 @@ simulation from its clutter-removal loop.
 """
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from simgrasp.cell.placement import dump_clutter, place_single
+from simgrasp.objects.spec import ObjectSpec
 from simgrasp.sensors import make_cell
+
+if TYPE_CHECKING:
+    from simgrasp.bench.common import WorkerContext
+    from simgrasp.simulation import Cell
 
 #: Cells kept per worker for single-object trials (one per object; each holds a GL context).
 _MAX_CELLS = 4
 
 
-def _cell(ctx: Any, key: str, objects: list) -> Any:
+def _cell(ctx: WorkerContext, key: str, objects: list[ObjectSpec]) -> Cell:
     cell = ctx.cells.get(key)
     if cell is None:
         while len(ctx.cells) >= _MAX_CELLS:
@@ -25,7 +30,7 @@ def _cell(ctx: Any, key: str, objects: list) -> Any:
     return cell
 
 
-def single_object_scene(ctx: Any, obj: Any, rng: np.random.Generator) -> Any:
+def single_object_scene(ctx: WorkerContext, obj: ObjectSpec, rng: np.random.Generator) -> Cell:
     """A reset cell with ``obj`` alone at a seeded stable pose in the workspace, settled."""
 
     cell = _cell(ctx, obj.name, [obj])
@@ -34,7 +39,7 @@ def single_object_scene(ctx: Any, obj: Any, rng: np.random.Generator) -> Any:
     return cell
 
 
-def clutter_scene(ctx: Any, objects: list, seed: int) -> tuple[Any, dict]:
+def clutter_scene(ctx: WorkerContext, objects: list[ObjectSpec], seed: int) -> tuple[Cell, dict[str, Any]]:
     """A fresh cell with ``objects`` dumped from a box; returns (cell, dump report with ``in_workspace``)."""
 
     for c in list(ctx.cells):
@@ -46,7 +51,7 @@ def clutter_scene(ctx: Any, objects: list, seed: int) -> tuple[Any, dict]:
     return cell, info
 
 
-def clear_after_grasp(cell: Any, remaining: list[str]) -> list[str]:
+def clear_after_grasp(cell: Cell, remaining: list[str]) -> list[str]:
     """Take out of the scene every object held above the table after a grasp; arm home; settle.
 
     An object counts as held when its lowest point is at least the cell's

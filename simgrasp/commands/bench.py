@@ -8,12 +8,17 @@ results do not depend on ``--workers``.
 from __future__ import annotations
 
 import argparse
+from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from simgrasp.bench.mu_sweep import DEFAULT_MUS
 from simgrasp.hand import DEFAULT_GRASP_FORCE, GRASP_FORCE_RANGE, MAX_WIDTH
 from simgrasp.limits import DEFAULT_TRIAL_TIMEOUT_S
 from simgrasp.policies.base import DEFAULT_MU
+
+if TYPE_CHECKING:
+    from simgrasp.bench.config import RunConfig, TrialContext
 
 # Imports inside the functions below are deliberate: `simgrasp --help` imports every command module,
 # so the simulator, torch and the protocols load only when the command runs.
@@ -22,6 +27,18 @@ DEFAULT_SET = "ycb50"  # real YCB scans; household50 stays available with --set 
 #: The grasp force range in --help (simgrasp.hand's numbers).
 GRASP_FORCE_HELP = "{:g}-{:g}".format(*GRASP_FORCE_RANGE)
 MU_HELP = f"closing ratio w_c = mu * w_o, in (0, 1] (default {DEFAULT_MU:g})"
+
+
+@dataclass(frozen=True)
+class BenchRun:
+    """A validated ``bench`` command: what to run (``config``, written once to config.json ``run``), the
+    workers' ``context``, where (``out``), the canonical ``command`` that reruns it, and its ``identity``."""
+
+    config: RunConfig
+    context: TrialContext
+    out: Path
+    command: list[str]
+    identity: dict[str, Any]
 
 
 def _common(p: argparse.ArgumentParser, trials_help: str | None) -> None:
@@ -144,15 +161,16 @@ def _mus(text: str) -> list[float]:
     return mus
 
 
-def build(args: argparse.Namespace) -> tuple[dict, dict, Path, list[str], dict]:
-    """Validate the arguments; return (run config, worker context, run folder, canonical command, identity).
+def build(args: argparse.Namespace) -> BenchRun:
+    """Validate the arguments; the run config, its worker context, run folder, canonical command and identity.
 
     Everything here raises a one-line SimgraspError on bad input, before any
     process is started or any file written.
     """
     import simgrasp
     from simgrasp.bench import clutter, mu_sweep, single
-    from simgrasp.bench.common import PICTURE_RATE_FAILURE, PICTURE_RATE_SUCCESS, load_objects, safe_name
+    from simgrasp.bench.common import load_objects, safe_name
+    from simgrasp.bench.config import RunConfig
     from simgrasp.bench.identity import folder_digest, run_identity
     from simgrasp.errors import SimgraspError
     from simgrasp.limits import MAX_WORKERS, check_count, check_seed, check_timeout
@@ -202,11 +220,9 @@ def build(args: argparse.Namespace) -> tuple[dict, dict, Path, list[str], dict]:
     policy = resolve_policy(args.policy, args.checkpoint, settings)  # loads and checks a checkpoint's weights
     identity = run_identity(policy, objs)
 
-    run: dict = {"protocol": proto, "policy": policy.to_dict(), "objects": objects, "object_names": names,
-                 "objects_sha256": digest,
-                 "width": width, "seed": int(args.seed), "grasp_force": force, "sensor": sensor.to_dict(),
-                 "max_candidates": max_candidates,
-                 "picture_rate_success": PICTURE_RATE_SUCCESS, "picture_rate_failure": PICTURE_RATE_FAILURE}
+    run = RunConfig(protocol=proto, policy=policy, objects=objects, object_names=tuple(names),
+                    objects_sha256=digest, width=width, seed=int(args.seed), grasp_force=force,
+                    sensor=sensor.to_dict(), max_candidates=max_candidates)
     cmd = ["simgrasp", "bench", proto, "--policy", policy.name]
     for k, v in (policy.settings or {}).items():
         cmd += ["--policy-arg", f"{k}={v}"]
@@ -218,26 +234,28 @@ def build(args: argparse.Namespace) -> tuple[dict, dict, Path, list[str], dict]:
     cmd += ["--objects", objects] if args.objects_dir else ["--set", objects]
     cmd += ["--width", width, "--seed", str(args.seed), "--grasp-force", f"{force:g}"] + sensor_command(sensor)
     if proto == "single":
-        run.update(mu=mus[0], trials=args.trials or single.DEFAULT_POSES * len(names))
-        cmd += ["--mu", f"{mus[0]:g}", "--trials", str(run["trials"])]
-        tag = f"mu{mus[0]:g}-seed{args.seed}-n{run['trials']}"
+        trials = args.trials or single.DEFAULT_POSES * len(names)
+        run = replace(run, mu=mus[0], trials=trials)
+        cmd += ["--mu", f"{mus[0]:g}", "--trials", str(trials)]
+        tag = f"mu{mus[0]:g}-seed{args.seed}-n{trials}"
     elif proto == "mu-sweep":
-        run.update(mus=mus, trials=args.trials or mu_sweep.DEFAULT_TRIALS)
-        cmd += ["--mu", ",".join(f"{m:g}" for m in mus), "--trials", str(run["trials"])]
-        tag = f"seed{args.seed}-n{run['trials']}"
+        trials = args.trials or mu_sweep.DEFAULT_TRIALS
+        run = replace(run, mus=tuple(mus), trials=trials)
+        cmd += ["--mu", ",".join(f"{m:g}" for m in mus), "--trials", str(trials)]
+        tag = f"seed{args.seed}-n{trials}"
     else:
         n_obj = args.n_objects or min(clutter.DEFAULT_OBJECTS, len(names))
-        run.update(mu=mus[0], episodes=args.episodes or clutter.DEFAULT_EPISODES, n_objects=n_obj,
-                   max_consecutive_failures=clutter.MAX_CONSECUTIVE_FAILURES, attempts_factor=clutter.ATTEMPTS_FACTOR)
-        cmd += ["--mu", f"{mus[0]:g}", "--episodes", str(run["episodes"]), "--n-objects", str(n_obj)]
-        tag = f"mu{mus[0]:g}-seed{args.seed}-n{run['episodes']}x{n_obj}"
+        episodes = args.episodes or clutter.DEFAULT_EPISODES
+        run = replace(run, mu=mus[0], episodes=episodes, n_objects=n_obj,
+                      max_consecutive_failures=clutter.MAX_CONSECUTIVE_FAILURES,
+                      attempts_factor=clutter.ATTEMPTS_FACTOR)
+        cmd += ["--mu", f"{mus[0]:g}", "--episodes", str(episodes), "--n-objects", str(n_obj)]
+        tag = f"mu{mus[0]:g}-seed{args.seed}-n{episodes}x{n_obj}"
         if args.suppress_failed and policy.kind not in ("network", "user"):
-            from simgrasp.errors import SimgraspError
-
             raise SimgraspError("--suppress-failed leaves out image regions: it needs an image policy (a network "
                                 f"or a detector plug-in), not {policy.name}")
         if args.suppress_failed:  # only when on: the configs of runs without it stay as they were
-            run["suppress_failed"] = True
+            run = replace(run, suppress_failed=True)
             cmd += ["--suppress-failed"]
             tag += "-suppress"
     if sensor.slug:
@@ -245,13 +263,8 @@ def build(args: argparse.Namespace) -> tuple[dict, dict, Path, list[str], dict]:
     out = Path(args.out) if args.out else simgrasp.ROOT / "runs" / f"{proto}-{policy.slug}-{set_slug}-{width}-{tag}"
     out = out.resolve()
     cmd += ["--workers", str(args.workers), "--out", str(out)]
-    ctx = {"policy": policy.to_dict(), "objects": objects, "mu": mus[0], "width": width, "grasp_force": force,
-           "sensor": sensor.to_dict(), "max_candidates": max_candidates,
-           "pictures_dir": None if args.no_pictures else str(out / "pictures"),
-           "picture_rate_success": PICTURE_RATE_SUCCESS, "picture_rate_failure": PICTURE_RATE_FAILURE}
-    if run.get("suppress_failed"):
-        ctx["suppress_failed"] = True
-    return run, ctx, out, cmd, identity
+    ctx = run.context(pictures_dir=None if args.no_pictures else str(out / "pictures"))
+    return BenchRun(run, ctx, out, cmd, identity)
 
 
 def replay(args: argparse.Namespace) -> int:
@@ -315,14 +328,15 @@ def run(args: argparse.Namespace) -> int:
     from simgrasp.commands.backendargs import backend_of
 
     backend, address = backend_of(args)
-    run_cfg, ctx, out, cmd, identity = build(args)
+    b = build(args)
+    out = b.out
     timeout = DEFAULT_TRIAL_TIMEOUT_S if args.trial_timeout is None else args.trial_timeout
-    opts = RunOptions(workers=args.workers, command=cmd, progress=not args.no_progress,
-                      trial_timeout=timeout or None, restart=args.restart, identity=identity,
+    opts = RunOptions(workers=args.workers, command=b.command, progress=not args.no_progress,
+                      trial_timeout=timeout or None, restart=args.restart, identity=b.identity,
                       backend=backend, ray_address=address)
     module = {"single": single, "clutter": clutter, "mu-sweep": mu_sweep}[args.protocol]
     opts.videos = args.report_videos
-    summary = module.run(run_cfg, ctx, out, opts)
+    summary = module.run(b.config, b.context, out, opts)
     write_report(out, videos=opts.videos)
     print(headline(summary))
     report = out / "report.md"
