@@ -118,8 +118,8 @@ def check_cell(out: Path, k: int) -> dict:
     from simgrasp.datagen.generate import group_objects
     from simgrasp.grasp.grasp import Grasp
     from simgrasp.grasp.rect import rect_to_grasp
+    from simgrasp.grasp.world import executable
     from simgrasp.policies.base import apply_width
-    from simgrasp.policies.image import DetectorPolicy
     from simgrasp.simulation import Cell
 
     cfg = _config(out)
@@ -145,11 +145,13 @@ def check_cell(out: Path, k: int) -> dict:
             obs = cell.observe()
             if rect is not None:  # a label, exactly as a detector would return it
                 g = rect_to_grasp(rect)
-                wg = DetectorPolicy(lambda *_, g=g: [g], "check", mu=cfg.verify.mu).propose(obs, cell)[0]
+                wg = executable(g, obs.depth, obs.camera, cell.workspace.table_z)
             else:  # a rejected candidate: its pixel through the same conversion, its yaw and opening
                 g = Grasp(x=t["pixel"][0], y=t["pixel"][1], angle=0.0, width_open=1.0, width_close=1.0)
-                wg = DetectorPolicy(lambda *_, g=g: [g], "check", mu=cfg.verify.mu).propose(obs, cell)[0]
+                wg = executable(g, obs.depth, obs.camera, cell.workspace.table_z)
                 wg.yaw, wg.width_open = t["yaw"], t["width_open"]
+            if wg is None:
+                raise SystemExit(f"{sample.sample_id}: a recorded grasp has no valid depth under it")
             wg = apply_width(wg, "adaptive", cfg.verify.mu)
             o = cell.execute(wg, target=t["target"])
             bucket = pos if label else neg

@@ -81,3 +81,30 @@ def test_invalid_depth_is_a_clear_error():
         to_world(Grasp(100, 100, 0.0, 10, 4), d, cam)
     with pytest.raises(SimgraspError, match="outside"):
         to_world(Grasp(1000, 100, 0.0, 10, 4), d, cam)
+
+
+def test_executable_is_the_policy_conversion_with_the_table_clamp():
+    from types import SimpleNamespace
+
+    from simgrasp.grasp.world import executable
+    from simgrasp.hand import MIN_TCP_HEIGHT
+    from simgrasp.policies.image import DetectorPolicy
+
+    cam = camera(tilt_deg=10.0)
+    depth = plane_depth(cam, 0.205)  # a flat object 5 mm high on a table at z = 0.2: the TCP would be under it
+    g = Grasp(x=320.0, y=240.0, angle=0.3, width_open=60, width_close=20)
+    wg = executable(g, depth, cam, table_z=0.2)
+    assert wg.position[2] == pytest.approx(0.2 + MIN_TCP_HEIGHT)
+    free = executable(g, depth, cam)  # no table: to_world's own TCP, 2 cm below the surface
+    np.testing.assert_allclose(free.position, to_world(g, depth, cam).position)
+    assert free.position[2] == pytest.approx(0.185, abs=1e-6)
+    assert executable(Grasp(x=np.nan, y=240.0, angle=0.0, width_open=60, width_close=20), depth, cam) is None
+    holes = np.zeros_like(depth)
+    assert executable(g, holes, cam, 0.2) is None  # no valid depth under the centre
+    assert executable(Grasp(x=9999.0, y=240.0, angle=0.0, width_open=60, width_close=20), depth, cam) is None
+    # the image policies execute exactly this grasp
+    obs = SimpleNamespace(rgb=np.zeros((480, 640, 3), np.uint8), depth=depth, camera=cam, workspace=None)
+    cell = SimpleNamespace(workspace=SimpleNamespace(table_z=0.2, x=(0.2, 0.6), y=(-0.2, 0.2)))
+    (pg,) = DetectorPolicy(lambda *_: [g], "t").propose(obs, cell)
+    np.testing.assert_array_equal(pg.position, wg.position)
+    assert (pg.yaw, pg.width_open, pg.width_close) == (wg.yaw, wg.width_open, wg.width_close)

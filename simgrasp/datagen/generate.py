@@ -29,7 +29,7 @@ One scene, from its own seed ``derive_seed(run seed, scene index)`` only:
    ``max_draws_factor`` times that many were drawn).
 5. **Execution exactly as the benchmark would**: each candidate becomes an
    image grasp (pixel, angle, opening in pixels), which goes through the
-   benchmark's own image-to-world conversion (``DetectorPolicy.propose``:
+   benchmark's own image-to-world conversion (:func:`simgrasp.grasp.world.executable`:
    depth read at the pixel, TCP 2 cm below it, clamped above the table) and
    width rule (``apply_width``: w_c = mu * w_o); the opening is the label
    rule (:mod:`simgrasp.datagen.labels`) of the object's width at the height
@@ -88,12 +88,11 @@ from simgrasp.datagen.verify import VerifyConfig, verify_grasp
 from simgrasp.errors import SimgraspError
 from simgrasp.grasp.grasp import WorldGrasp
 from simgrasp.grasp.rect import as_rects
-from simgrasp.grasp.world import to_image, to_world
+from simgrasp.grasp.world import executable, to_image, to_world
 from simgrasp.hand import MAX_WIDTH, MIN_TCP_HEIGHT
 from simgrasp.objects import procedural, random_urdfs
 from simgrasp.objects.library import load_object_set, require_trainable
 from simgrasp.policies.base import apply_width
-from simgrasp.policies.image import DetectorPolicy
 from simgrasp.runner import TrialSpec, derive_seed, run_trials
 from simgrasp.sensors.depth_noise import DepthNoise, apply_depth_noise
 from simgrasp.sensors.presets import NOISE_PRESETS, TRAINING_NOISE
@@ -245,13 +244,6 @@ def plan_scene(cfg: GenerateConfig, index: int, rng: np.random.Generator) -> lis
 # ----------------------------------------------------------------------------- one scene
 
 
-class _Table:
-    """What ``DetectorPolicy.propose`` reads from a cell: the workspace's table height."""
-
-    def __init__(self, workspace) -> None:
-        self.workspace = workspace
-
-
 _CELLS: dict[tuple, Any] = {}
 
 
@@ -321,7 +313,7 @@ class _Scene:
     state: np.ndarray
 
 
-def _try_candidate(sc: _Scene, c, policy, kind: str) -> tuple[dict, Any, Any]:
+def _try_candidate(sc: _Scene, c, kind: str) -> tuple[dict, Any, Any]:
     """One candidate through the benchmark's image -> world conversion and the physics.
 
     ``kind``: "antipodal" or "random".  Returns the trial record, the label if
@@ -337,15 +329,13 @@ def _try_candidate(sc: _Scene, c, policy, kind: str) -> tuple[dict, Any, Any]:
     surf = _surface_z([h for hs in sc.hulls.values() for h in hs], c.position[:2], sc.workspace.table_z)
     guess = c.width if np.isfinite(c.width) else 0.5 * MAX_WIDTH  # only the proposal's pixel scale
     g = _image_grasp(camera, c.position, c.yaw, opening_for(guess), cc.jaw, surf)
-    policy.detect = lambda *_: [g]
     try:
-        executed = policy.propose(sc.obs, _Table(sc.workspace))
-    except Exception as exc:  # noqa: BLE001 - no valid depth under the pixel etc.: not executable
-        executed, trial["error"] = [], str(exc)[:120]
-    if not executed:  # the benchmark would skip this grasp (no valid depth under its pixel)
+        wg = executable(g, sc.obs.depth, camera, sc.workspace.table_z)
+    except Exception as exc:  # noqa: BLE001 - a degenerate camera ray etc.: not executable
+        wg, trial["error"] = None, str(exc)[:120]
+    if wg is None:  # the benchmark would skip this grasp (no valid depth under its pixel)
         trial["status"] = "not_executable"
         return trial, None, None
-    wg = executed[0]
     # The object's width where the TCP will actually be; a random grasp may need more than the hand
     # has: it opens fully and the physics says what happens.
     need = contacts_at(sc.hulls[c.target], wg.position, wg.yaw, replace(cc, max_opening=np.inf),
@@ -473,13 +463,12 @@ def run_scene(cfg: GenerateConfig, index: int, out_dir: Path) -> dict:
     timing["candidates"] = time.perf_counter() - t
 
     t = time.perf_counter()
-    policy = DetectorPolicy(lambda *_: [], "datagen", mu=cfg.verify.mu)
     trials, labels, failures = [], [], []
     tried = 0
 
     def attempt(c, kind: str) -> None:
         nonlocal tried
-        trial, label, failure = _try_candidate(sc, c, policy, kind)
+        trial, label, failure = _try_candidate(sc, c, kind)
         trials.append(trial)
         tried += "success" in trial
         if label is not None:

@@ -19,7 +19,6 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
-from types import SimpleNamespace
 
 import numpy as np
 import torch
@@ -32,11 +31,11 @@ from simgrasp.datagen.rig import PlacedObject, Rig
 from simgrasp.datagen.verify import verify_grasp
 from simgrasp.errors import SimgraspError
 from simgrasp.grasp.rect import rect_to_grasp
+from simgrasp.grasp.world import executable
 from simgrasp.nets.checkpoint import load_checkpoint
 from simgrasp.nets.detector import Detector
 from simgrasp.nets.evaluate import held_out_folds
 from simgrasp.policies.base import apply_width
-from simgrasp.policies.image import DetectorPolicy
 
 
 @dataclass
@@ -97,13 +96,10 @@ class SceneReplay:
     def try_grasp(self, g, rgb: np.ndarray, depth: np.ndarray, camera) -> dict:
         """One trial of the image grasp ``g`` (source px); returns its record (``success``, ``status``)."""
 
-        policy = DetectorPolicy(lambda *_: [g], "sgt", mu=self.cfg.verify.mu)
-        obs = SimpleNamespace(rgb=rgb, depth=depth, camera=camera)
-        cell = SimpleNamespace(workspace=SimpleNamespace(table_z=self.rig.table_z))
-        executed = policy.propose(obs, cell)
-        if not executed:
+        executed = executable(g, depth, camera, self.rig.table_z)
+        if executed is None:
             return {"success": False, "status": "not_executable"}
-        wg = apply_width(executed[0], "adaptive", self.cfg.verify.mu)
+        wg = apply_width(executed, "adaptive", self.cfg.verify.mu)
         target = self.target_under(wg.position[:2])
         if target is None:
             return {"success": False, "status": "no_object_under_grasp"}

@@ -16,6 +16,11 @@ widths differ by perspective foreshortening of the jaw segment (~1e-4
 relative at 20 deg tilt).  It is used to draw world grasps and to write the
 labels of generated datasets.
 
+``executable`` is the one conversion of a detected pixel grasp into the world grasp the
+robot executes (to_world, then the TCP raised to the hand's lowest height above the
+table); the image policies, the dataset generator and SGT all call it, so a label, an
+SGT trial and a benchmark trial execute the same grasp for the same pixels.
+
 World z is up (the table normal); the camera is anywhere that sees the
 horizontal plane through S (not edge-on).
 """
@@ -27,6 +32,7 @@ from simgrasp.camera import CameraModel
 from simgrasp.errors import SimgraspError
 from simgrasp.grasp.grasp import Grasp, WorldGrasp
 from simgrasp.grasp.rect import wrap_angle
+from simgrasp.hand import MIN_TCP_HEIGHT  # a grasp the depth puts lower is raised to it
 
 _EZ = np.array([0.0, 0.0, 1.0])
 
@@ -112,3 +118,24 @@ def to_image(world_grasp: WorldGrasp, camera: CameraModel, depth_offset: float =
     angle = float(wrap_angle(np.arctan2(-seg[1], seg[0])))
     return Grasp(x=float(u), y=float(v), angle=angle, width_open=world_grasp.width_open * px_per_m,
                  width_close=world_grasp.width_close * px_per_m, quality=world_grasp.quality, length=length)
+
+
+def executable(grasp: Grasp, depth_image: np.ndarray, camera: CameraModel,
+               table_z: float | None = None) -> WorldGrasp | None:
+    """The world grasp executed for the image grasp ``grasp`` (camera pixels), or None when there is none.
+
+    None: a non-finite prediction, or no valid depth under the centre (or outside the image).
+    With ``table_z`` (the table top's height) the TCP is raised to at least
+    :data:`simgrasp.hand.MIN_TCP_HEIGHT` above it: a grasp the depth puts lower would drive
+    the fingertips into the table.  ``width_close`` is the detector's; the width rule
+    (w_c = mu * w_o) is :func:`simgrasp.policies.base.apply_width`'s, applied after this.
+    """
+    if not all(np.isfinite([grasp.x, grasp.y, grasp.angle, grasp.width_open])):
+        return None
+    try:
+        wg = to_world(grasp, depth_image, camera)
+    except SimgraspError:
+        return None
+    if table_z is not None and wg.position[2] < table_z + MIN_TCP_HEIGHT:
+        wg.position = np.array([wg.position[0], wg.position[1], table_z + MIN_TCP_HEIGHT])
+    return wg

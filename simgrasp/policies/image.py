@@ -6,7 +6,8 @@ A detector is any callable ``detect(rgb, depth, camera) -> list[Grasp]``: ``rgb`
 table height, workspace in the image); the old ``detect(rgb, depth, K)`` gets
 the 3x3 intrinsics (:func:`simgrasp.plugin.as_detector`).  The grasps are in
 image coordinates (see :class:`simgrasp.grasp.Grasp`).  The policy turns them
-into world grasps through the depth and the camera model (the paper's eq. 4).
+into world grasps through the depth and the camera model (the paper's eq. 4:
+:func:`simgrasp.grasp.world.executable`).
 """
 from __future__ import annotations
 
@@ -15,10 +16,9 @@ from typing import Any
 
 import numpy as np
 
-from simgrasp.errors import PolicyError, SimgraspError
+from simgrasp.errors import PolicyError
 from simgrasp.grasp.grasp import Grasp, WorldGrasp
-from simgrasp.grasp.world import to_world
-from simgrasp.hand import MIN_TCP_HEIGHT  # a grasp the depth puts lower is raised to it
+from simgrasp.grasp.world import executable
 from simgrasp.plugin import DetectorCamera, as_detector
 from simgrasp.policies.base import DEFAULT_MU, Policy
 
@@ -89,18 +89,12 @@ class DetectorPolicy(Policy):
             grasps = checked_grasps(self.detect(obs.rgb, obs.depth, camera, suppress=regions), self.name)
         else:
             grasps = checked_grasps(self.detect(obs.rgb, obs.depth, camera), self.name)
+        table_z = getattr(getattr(cell, "workspace", None), "table_z", None)
         out = []
         for g in grasps:
-            if not all(np.isfinite([g.x, g.y, g.angle, g.width_open])):
-                continue  # a non-finite prediction is no grasp
-            try:
-                wg = to_world(g, obs.depth, obs.camera)
-            except SimgraspError:
-                continue  # no valid depth under the centre, or outside the image: not executable
-            table_z = getattr(getattr(cell, "workspace", None), "table_z", None)
-            if table_z is not None and wg.position[2] < table_z + MIN_TCP_HEIGHT:
-                wg.position = np.array([wg.position[0], wg.position[1], table_z + MIN_TCP_HEIGHT])
-            out.append(wg)
+            wg = executable(g, obs.depth, obs.camera, table_z)
+            if wg is not None:  # None: a non-finite prediction, no valid depth under it: not executable
+                out.append(wg)
         if failed:
             from simgrasp.policies.suppress import outside_world
 
