@@ -1,4 +1,6 @@
 """Checkpoints: state_dict + config round trip, and clear errors for the wrong file."""
+from pathlib import Path
+
 import pytest
 import torch
 
@@ -24,7 +26,7 @@ def test_round_trip_gives_identical_outputs(tmp_path, name):
     net.eval()
     path = save_checkpoint(tmp_path / "m.pt", _ckpt(cfg, net))
     ck = load_checkpoint(path)
-    assert ck.model == cfg and ck.input_size == 64 and ck.preprocess["width_scale"] == 40.0
+    assert ck.model == cfg and ck.input_size == 64 and ck.pre.width_scale == 40.0
     assert ck.provenance == {"seed": 3}
     x = torch.randn(1, 4, 64, 64)
     with torch.inference_mode():
@@ -75,3 +77,47 @@ def test_a_checkpoint_that_froze_mu_loads_without_it_and_detects(tmp_path):
     assert back.decode == {"sigma": 2.0}
     (g,) = Detector.from_checkpoint(back)(None, np.full((64, 64), 0.7, np.float32))
     assert g.width_close == g.width_open  # a proposal: the closing width is the protocol's
+
+
+MODELS = sorted((Path(__file__).resolve().parents[1] / "models").glob("*.pt"))
+
+
+@pytest.mark.parametrize("path", MODELS, ids=lambda p: p.name)
+def test_committed_version_1_checkpoints_load_as_they_did_and_predict_the_same(tmp_path, path):
+    """models/ holds version-1 files (mode and size twice): they load to the configs they hold, and
+    the detector built from them predicts exactly what one built from the file's own dicts does."""
+    import numpy as np
+
+    from simgrasp.data.preprocess import PreprocessConfig
+    from simgrasp.nets.detector import Detector
+
+    raw = torch.load(path, map_location="cpu", weights_only=True)
+    assert raw["version"] == 1 and raw["preprocess"]["mode"] == raw["model"]["input_mode"]
+    ck = load_checkpoint(path)
+    assert ck.pre == PreprocessConfig.from_dict(raw["preprocess"])
+    assert ck.decode == {k: v for k, v in raw["decode"].items() if k != "mu"}
+    assert ck.target == {k: v for k, v in raw["target"].items() if k not in ("region_frac", "width_scale")}
+    # saved again (version 2, each fact once) it reads back to the same checkpoint
+    again = load_checkpoint(save_checkpoint(tmp_path / path.name, ck))
+    assert (again.model, again.input_size, again.pre, again.target, again.decode) == (
+        ck.model, ck.input_size, ck.pre, ck.target, ck.decode)
+    # the old route: the file's own preprocessing dict and decode settings
+    old = Detector(ck.build(), PreprocessConfig.from_dict(raw["preprocess"]), ck.decode, model_config=ck.model)
+    rng = np.random.default_rng(0)
+    rgb = rng.integers(0, 255, (480, 640, 3), dtype=np.uint8)
+    depth = (0.7 + 0.05 * rng.random((480, 640))).astype(np.float32)
+    torch.set_num_threads(1)
+    new = Detector.from_checkpoint(again)
+    for n in (1, 5):  # the global maximum, and the peaks above the threshold
+        a, b = old(rgb, depth, n=n), new(rgb, depth, n=n)
+        assert [vars(g) for g in a] == [vars(g) for g in b]
+    assert len(a) <= 5 and len(old(rgb, depth, n=1)) == 1
+
+
+def test_copies_that_disagree_are_refused():
+    cfg = ModelConfig(name="edinet", input_mode="d")
+    with pytest.raises(SimgraspError, match="inconsistent checkpoint"):
+        Checkpoint(model=cfg, input_size=64, preprocess={"mode": "rgbd", "output_size": 64}, state_dict={})
+    with pytest.raises(SimgraspError, match="inconsistent checkpoint"):
+        Checkpoint(model=cfg, input_size=64, preprocess={"width_scale": 30.0}, state_dict={},
+                   target={"width_scale": 32.0})

@@ -15,7 +15,7 @@ from simgrasp.data.sample import Sample
 from simgrasp.data.writer import write_sample
 from simgrasp.grasp.rect import params_to_rects
 from simgrasp.gripper import MAX_WIDTH
-from simgrasp.nets.checkpoint import load_checkpoint, save_checkpoint
+from simgrasp.nets.checkpoint import load_checkpoint
 from simgrasp.nets.detector import Detector
 from simgrasp.nets.train import LEGACY, TrainConfig, train
 from simgrasp.nets.width_unit import max_opening_scale, resolve_width_scale
@@ -69,9 +69,9 @@ def test_sample_budget_curve_selection_and_stored_width_unit(tmp_path):
     ck = load_checkpoint(tmp_path / "r" / "best.pt")
     # the labels sit on objects 3-6 cm tall on a 0.70 m table: the nearest of them set the unit
     scale = MAX_WIDTH * FX / 0.70 * SIZE / H
-    assert 1.05 * scale < ck.preprocess["width_scale"] < 1.12 * scale
+    assert 1.05 * scale < ck.pre.width_scale < 1.12 * scale
     assert ck.target["width_unit_record"]["width_unit"] == "max_opening"
-    assert Detector.from_checkpoint(tmp_path / "r" / "best.pt").cfg.width_scale == ck.preprocess["width_scale"]
+    assert Detector.from_checkpoint(tmp_path / "r" / "best.pt").cfg.width_scale == ck.pre.width_scale
     assert ck.provenance["train_config"]["select"] == "width_acc" and ck.target["loss_mask"] == "balanced"
     assert ck.provenance["machine"]["cpus"] >= 1 and ck.provenance["cpu_seconds"] > 0
     # the curve: one row per epoch with the loss parts and the width metrics, as JSON, CSV and a PNG
@@ -97,11 +97,10 @@ def test_old_checkpoints_keep_their_width_scale(tmp_path):
     train(TrainConfig(data=str(data), out=str(tmp_path / "r"), size=SIZE, epochs=1, batch_size=4,
                       fractions=(0.6, 0.2, 0.2), threads=1), progress=False)
     ck = load_checkpoint(tmp_path / "r" / "best.pt")
-    assert ck.preprocess["width_scale"] == SIZE / 2  # no cameras: the old unit
-    old = dict(ck.preprocess)
-    del old["width_scale"]
-    ck.preprocess = old
-    save_checkpoint(tmp_path / "old.pt", ck)
+    assert ck.pre.width_scale == SIZE / 2  # no cameras: the old unit
+    old = ck.to_dict()
+    del old["preprocess"]["width_scale"]
+    torch.save(old, tmp_path / "old.pt")
     assert Detector.from_checkpoint(tmp_path / "old.pt").cfg.width_scale == SIZE / 2
     # a config read back without the new keys is the old recipe, so resuming it under new defaults is refused
     legacy = TrainConfig.from_dict({"data": "x", "out": "y", "epochs": 3})

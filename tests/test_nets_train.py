@@ -10,7 +10,6 @@ import torch
 from simgrasp.cli import main
 from simgrasp.data import open_reader
 from simgrasp.data.dataset import GraspDataset
-from simgrasp.data.preprocess import PreprocessConfig
 from simgrasp.data.sample import Sample
 from simgrasp.data.splits import dataset_split
 from simgrasp.data.writer import write_sample
@@ -80,7 +79,7 @@ def test_loss_falls_and_trained_beats_untrained(data, run, capsys):
     sp = ck.provenance["split"]
     reader = open_reader(data)
     test = dataset_split(reader, sp["mode"], sp["fractions"], sp["seed"])["test"]
-    ds = GraspDataset(reader, test, PreprocessConfig.from_dict(ck.preprocess))
+    ds = GraspDataset(reader, test, ck.pre)
     torch.manual_seed(123)
     untrained = evaluate_net(build_model(ck.model), ds, ck.decode)
     assert trained.n_images == untrained.n_images == 8
@@ -103,7 +102,13 @@ def test_loss_falls_and_trained_beats_untrained(data, run, capsys):
     assert "0.20" in table and "0.40" in table and "IW (%)" in table and "EDINet-RGBD" in table
     # provenance: what is needed to reproduce the run
     assert ck.provenance["seed"] == 0 and ck.provenance["command"].startswith("simgrasp train")
-    assert ck.preprocess["output_size"] == SIZE and ck.decode["sigma"] > 0
+    assert ck.pre.output_size == SIZE and ck.decode["sigma"] > 0
+    # each fact once in the file: the input mode and size are the model's, the width scale preprocessing's
+    raw = torch.load(run / "best.pt", weights_only=True)
+    assert raw["version"] == 2 and raw["input_size"] == SIZE and raw["model"]["input_mode"] == "rgbd"
+    assert not {"mode", "output_size"} & set(raw["preprocess"])
+    assert not {"region_frac", "width_scale"} & set(raw["target"])
+    assert set(raw["decode"]) == {"sigma", "min_distance", "threshold", "jaw_ratio", "jaw_length"}
 
 
 def test_same_seed_same_weights_and_resume_continues_exactly(data, tmp_path):
@@ -162,7 +167,7 @@ def test_eval_fold_all_scores_a_dataset_the_checkpoint_was_not_trained_on(data, 
     assert res.decode["jaw_length"] == pytest.approx(0.12 * H * SIZE / H, rel=0.05)  # that dataset's own jaw
     # the same images scored one by one with the metric agree
     ck = load_checkpoint(run / "best.pt")
-    ds = GraspDataset(open_reader(foreign), None, PreprocessConfig.from_dict(ck.preprocess))
+    ds = GraspDataset(open_reader(foreign), None, ck.pre)
     again = evaluate_net(Detector.from_checkpoint(ck, channels_last=False).net, ds, res.decode)
     assert again.best_iou == res.best_iou and again.accuracy_width == res.accuracy_width
     assert all(w <= a for w, a in zip(res.best_iou_width, res.best_iou))

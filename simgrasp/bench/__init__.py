@@ -4,6 +4,8 @@
 * :mod:`.clutter`   clutter removal from dumped piles (paper 8.2, table 6);
 * :mod:`.mu_sweep`  w_c = mu * w_o for mu in 0.1..0.5 (paper 7.1);
 * :mod:`.world`     the protocols' view of the cell (scenes, clearing a pile);
+* :mod:`.config`    the run's settings as types: ``RunConfig`` (config.json ``run``), ``TrialContext``;
+* :mod:`.record`    one grasp attempt, typed (``Attempt``: the cell's ``Outcome`` and the bench's fields);
 * :mod:`.common`    per-worker context (policy, objects) and one grasp attempt;
 * :mod:`.protocol`  run folder -> trials -> summary -> report;
 * :mod:`.runfolder` config.json (rerun settings + provenance), JSON helpers;

@@ -9,15 +9,18 @@ With it beside the policy's raw w_o, a width error can be told from a bad positi
 """
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from simgrasp.grasp.grasp import WorldGrasp
 from simgrasp.policies.oracle import OracleConfig, _Parts
 
+if TYPE_CHECKING:
+    from simgrasp.simulation import Cell
 
-def snapshot(cell: Any, names: list[str]) -> dict[str, dict]:
+
+def snapshot(cell: Cell, names: list[str]) -> dict[str, dict]:
     """Pose and world collision parts of ``names``, taken before the grasp moves anything."""
     out = {}
     for n in names:

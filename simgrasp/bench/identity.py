@@ -15,9 +15,13 @@ import subprocess
 from collections.abc import Iterable
 from importlib import metadata
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from simgrasp.objects.spec import ObjectSpec
+    from simgrasp.policies.registry import PolicySpec
 
 #: Identity keys in the words a refusal uses.
 LABELS = {
@@ -67,7 +71,7 @@ def _feed(h: Any, x: Any) -> None:
         h.update(f"{type(x).__name__}:{x!r};".encode())
 
 
-def objects_digest(objects: Iterable[Any]) -> str:
+def objects_digest(objects: Iterable[ObjectSpec]) -> str:
     """sha256 over the full specification of every object (geometry, mass, friction, material...), by name."""
     h = hashlib.sha256()
     for obj in sorted(objects, key=lambda o: o.name):
@@ -98,7 +102,7 @@ def git_commit() -> str | None:
         return None
 
 
-def run_identity(policy: Any, objects: Iterable[Any]) -> dict:
+def run_identity(policy: PolicySpec, objects: Iterable[ObjectSpec]) -> dict:
     """The identity of a run of ``policy`` (a PolicySpec) on ``objects`` with this installation."""
     import simgrasp
     from simgrasp.policies.registry import policy_sources, settings_files

@@ -20,7 +20,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -32,6 +32,10 @@ from simgrasp.bench.summary import kind
 from simgrasp.errors import SimgraspError
 from simgrasp.grasp.grasp import WorldGrasp
 from simgrasp.runner import TrialSpec, read_results
+
+if TYPE_CHECKING:
+    from simgrasp.observation import Observation
+    from simgrasp.simulation import Cell
 
 #: Record fields that are not outcomes (timings, file names, bookkeeping): never compared.
 NOT_OUTCOME = frozenset({"wall_time", "execute_time", "plan_time", "n_candidates", "picture", "dump_wall_time",
@@ -67,7 +71,7 @@ class RecordedPolicy:
         #: ``grasp_exact`` was recorded): then the replay need not match to the last digit.
         self.exact = True
 
-    def plan(self, obs: Any, cell: Any) -> list[WorldGrasp]:
+    def plan(self, obs: Observation, cell: Cell) -> list[WorldGrasp]:
         k = self.k
         self.k += 1
         a: dict[str, Any] = self.attempts[k] if k < len(self.attempts) else {"no_grasp": True}

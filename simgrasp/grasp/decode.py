@@ -15,11 +15,32 @@ Everything is in network-input pixels; map to camera pixels with
 """
 from __future__ import annotations
 
+from dataclasses import asdict, dataclass
+from typing import Any
+
 import cv2
 import numpy as np
 
 from simgrasp.grasp.grasp import Grasp
 from simgrasp.grasp.rect import DEFAULT_JAW_RATIO, wrap_angle
+
+
+@dataclass(frozen=True)
+class DecodeSettings:
+    """:func:`decode`'s settings: the defaults here are its defaults, and training writes them into the
+    checkpoint (its ``decode``) so that evaluation and the benchmark decode a network as it was selected."""
+
+    sigma: float = 2.0
+    min_distance: int = 20
+    threshold: float = 0.2
+    jaw_ratio: float = DEFAULT_JAW_RATIO
+    jaw_length: float | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+_DEFAULT = DecodeSettings()
 
 
 def _as_map(m, name: str) -> np.ndarray:
@@ -32,7 +53,7 @@ def _as_map(m, name: str) -> np.ndarray:
     return a
 
 
-def smooth_quality(q, sigma: float = 2.0) -> np.ndarray:
+def smooth_quality(q, sigma: float = _DEFAULT.sigma) -> np.ndarray:
     """Gaussian-smoothed Q (float32); sigma <= 0 returns Q unchanged."""
     q = _as_map(q, "q")
     q = np.nan_to_num(q, nan=0.0, posinf=0.0, neginf=0.0)
@@ -76,9 +97,9 @@ def centre_of_plateau(q: np.ndarray, r: int, c: int, tol: float = 1e-3, radius: 
     return int(ys[k] + y0), int(xs[k] + x0)
 
 
-def decode(q, cos, sin, width, width_scale: float, n_grasps: int = 1, sigma: float = 2.0,
-           min_distance: int = 20, threshold: float = 0.2,
-           jaw_ratio: float = DEFAULT_JAW_RATIO, jaw_length: float | None = None) -> list[Grasp]:
+def decode(q, cos, sin, width, width_scale: float, n_grasps: int = 1, sigma: float = _DEFAULT.sigma,
+           min_distance: int = _DEFAULT.min_distance, threshold: float = _DEFAULT.threshold,
+           jaw_ratio: float = _DEFAULT.jaw_ratio, jaw_length: float | None = _DEFAULT.jaw_length) -> list[Grasp]:
     """Grasps from the four output maps (each (H, W), (1, H, W) or (1, 1, H, W); numpy or torch).
 
     ``n_grasps == 1``: the global maximum of smoothed Q, always returned (an

@@ -7,10 +7,11 @@ dict of plain Python values and tensors, read back with
 - ``model``: :class:`~simgrasp.nets.registry.ModelConfig` dict (architecture,
   ablation variant, input mode and so input channels, heads);
 - ``input_size``: the side of the square network input, px;
-- ``preprocess``: the ``PreprocessConfig`` dict (input mode, size, crop,
-  depth normalisation, ``width_scale``) -- inference must use exactly this;
-- ``target``: the target-map config used in training (grasp-region share,
-  loss mask, ``width_unit_record``: how ``preprocess.width_scale`` was chosen,
+- ``preprocess``: the ``PreprocessConfig`` dict without its mode and size (crop,
+  depth normalisation, grasp-region share, ``width_scale``) -- inference must use
+  exactly this; mode and size are the model's ``input_mode`` and ``input_size``;
+- ``target``: the rest of the target-map config used in training (loss mask,
+  ``width_unit_record``: how ``preprocess.width_scale`` was chosen,
   :mod:`simgrasp.nets.width_unit`); decoding reads the scale from ``preprocess``
   alone, so a checkpoint without the record decodes as it always did;
 - ``decode``: keyword arguments of :func:`simgrasp.grasp.decode.decode`
@@ -22,6 +23,11 @@ dict of plain Python values and tensors, read back with
 - ``state_dict``: the weights;
 - ``training`` (optional, in ``last.pt``): optimizer/scheduler state, epoch and
   RNG states so that a run can resume.
+
+Every fact is stored once (version 2).  Version 1 files (the committed models/)
+held the input mode and size in ``preprocess`` too, and the grasp-region share
+and width scale in ``target`` too: they load, after a check that the copies
+agree, as the same :class:`Checkpoint` (``tests/test_nets_checkpoint.py``).
 """
 from __future__ import annotations
 
@@ -34,18 +40,30 @@ from pathlib import Path
 import torch
 from torch import nn
 
+from simgrasp.data.preprocess import PreprocessConfig
 from simgrasp.errors import SimgraspError
 from simgrasp.nets.registry import ModelConfig, build_model
 
 FORMAT = "simgrasp-grasp-net"
-VERSION = 1
+VERSION = 2
+#: ``preprocess`` keys that are the model's (``input_mode``, ``input_size``): not stored there.
+_MODEL_FACTS = ("mode", "output_size")
+#: ``target`` keys that are ``preprocess``'s: not stored there.
+_PREPROCESS_FACTS = ("region_frac", "width_scale")
 
 
 @dataclass
 class Checkpoint:
+    """A network's weights and the configs that rebuild, feed and decode it.
+
+    ``preprocess``: the network's input configuration; a dict given here (a file's,
+    with or without the mode and size) is read with the model's mode and
+    ``input_size`` -- copies in it must agree with them.
+    """
+
     model: ModelConfig
     input_size: int
-    preprocess: dict
+    preprocess: PreprocessConfig | dict
     state_dict: dict
     target: dict = field(default_factory=dict)
     decode: dict = field(default_factory=dict)
@@ -53,13 +71,38 @@ class Checkpoint:
     training: dict | None = None
     path: Path | None = None
 
+    def __post_init__(self) -> None:
+        self.input_size = int(self.input_size)
+        src = self.path or "checkpoint"
+        pre = self.preprocess.to_dict() if isinstance(self.preprocess, PreprocessConfig) else dict(self.preprocess)
+        pre_mode, pre_size = pre.get("mode"), pre.get("output_size")
+        if pre_mode not in (None, self.model.input_mode) or pre_size not in (None, self.input_size):
+            raise SimgraspError(
+                f"{src}: inconsistent checkpoint: model input {self.model.input_mode!r} at {self.input_size} px, "
+                f"preprocessing {pre_mode!r} at {pre_size} px"
+            )
+        pre.update(mode=self.model.input_mode, output_size=self.input_size)
+        self.preprocess = PreprocessConfig.from_dict(pre)
+        target = dict(self.target)
+        for k in _PREPROCESS_FACTS:
+            if k in target and target.pop(k) != getattr(self.preprocess, k):
+                raise SimgraspError(f"{src}: inconsistent checkpoint: target {k} is not preprocessing's")
+        self.target = target
+
+    @property
+    def pre(self) -> PreprocessConfig:
+        """The network's input configuration (typed)."""
+        assert isinstance(self.preprocess, PreprocessConfig)  # __post_init__ made it one
+        return self.preprocess
+
     def to_dict(self) -> dict:
+        pre = {k: v for k, v in self.pre.to_dict().items() if k not in _MODEL_FACTS}
         d = {
             "format": FORMAT,
             "version": VERSION,
             "model": _plain(self.model.to_dict()),
             "input_size": int(self.input_size),
-            "preprocess": _plain(self.preprocess),
+            "preprocess": _plain(pre),
             "target": _plain(self.target),
             "decode": _plain(self.decode),
             "provenance": _plain(self.provenance),
@@ -141,12 +184,6 @@ def load_checkpoint(path: str | Path) -> Checkpoint:
         )
     except KeyError as exc:
         raise SimgraspError(f"{path}: checkpoint lacks {exc}") from None
-    pre_mode, pre_size = ck.preprocess.get("mode"), ck.preprocess.get("output_size")
-    if pre_mode not in (None, ck.model.input_mode) or pre_size not in (None, ck.input_size):
-        raise SimgraspError(
-            f"{path}: inconsistent checkpoint: model input {ck.model.input_mode!r} at {ck.input_size} px, "
-            f"preprocessing {pre_mode!r} at {pre_size} px"
-        )
     return ck
 
 

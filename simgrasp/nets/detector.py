@@ -86,7 +86,7 @@ class Detector:
     def from_checkpoint(cls, path: str | Path | Checkpoint, **kw) -> Detector:
         """A detector from a checkpoint file (SimgraspError when missing or not a simgrasp checkpoint)."""
         ck = path if isinstance(path, Checkpoint) else load_checkpoint(path)
-        return cls(ck.build(), PreprocessConfig.from_dict(ck.preprocess), ck.decode, model_config=ck.model, **kw)
+        return cls(ck.build(), ck.pre, ck.decode, model_config=ck.model, **kw)
 
     @classmethod
     def untrained(cls, model: ModelConfig | dict, size: int = 224, seed: int = 0, **kw) -> Detector:

@@ -190,7 +190,7 @@ def evaluate_checkpoint(data: str, checkpoint: str, split: str | None = None, fo
     if threads:
         torch.set_num_threads(int(threads))
     ck = load_checkpoint(checkpoint)
-    cfg = PreprocessConfig.from_dict(ck.preprocess)
+    cfg = ck.pre
     det = Detector.from_checkpoint(ck, channels_last=False)
     decode_kw = dict(ck.decode)
     if fold == "all":

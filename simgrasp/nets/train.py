@@ -36,7 +36,6 @@ the epoch in progress).
 from __future__ import annotations
 
 import csv
-import inspect
 import json
 import math
 import os
@@ -54,6 +53,7 @@ from torch.utils.data import DataLoader
 from simgrasp.data import dataset_manifest, default_depth, open_dataset
 from simgrasp.data.splits import dataset_split
 from simgrasp.errors import SimgraspError
+from simgrasp.grasp.decode import DecodeSettings
 from simgrasp.nets.checkpoint import Checkpoint, load_checkpoint, save_checkpoint
 from simgrasp.nets.evaluate import evaluate_net, label_jaw_length
 from simgrasp.nets.losses import MASKS, Q_LOSSES, grasp_loss
@@ -146,15 +146,6 @@ class TrainConfig:
         return max(1, math.ceil(budget / max(n_train, 1)))
 
 
-def _decode_defaults() -> dict:
-    """The decoding settings in force now, frozen into the checkpoint so evaluation cannot drift."""
-    from simgrasp.grasp.decode import decode
-
-    sig = inspect.signature(decode)
-    return {k: p.default for k, p in sig.parameters.items()
-            if p.default is not inspect.Parameter.empty and k != "n_grasps"}
-
-
 def _git_commit() -> str | None:
     import simgrasp
 
@@ -231,7 +222,7 @@ def train(cfg: TrainConfig, resume: bool | None = None, progress: bool = True,
         pre_kw["region_frac"] = cfg.region_frac
     ck = load_checkpoint(last) if resume else None
     if ck is not None:  # the unit the run began with, whatever the code's default is now
-        width_scale, width_rec = float(ck.preprocess["width_scale"]), dict(ck.target.get("width_unit_record", {}))
+        width_scale, width_rec = float(ck.pre.width_scale), dict(ck.target.get("width_unit_record", {}))
     else:
         from simgrasp.nets.width_unit import resolve_width_scale
 
@@ -300,10 +291,9 @@ def train(cfg: TrainConfig, resume: bool | None = None, progress: bool = True,
         "machine": _machine(),
         "planned_epochs": epochs,
     }
-    base = dict(model=model_cfg, input_size=cfg.size, preprocess=pre.to_dict(),
-                target={"region_frac": pre.region_frac, "width_scale": pre.width_scale, "q_loss": cfg.q_loss,
-                        "loss_mask": cfg.loss_mask, "width_unit_record": width_rec},
-                decode={**_decode_defaults(), "jaw_length": label_jaw_length(train_ds)})
+    base = dict(model=model_cfg, input_size=cfg.size, preprocess=pre,
+                target={"q_loss": cfg.q_loss, "loss_mask": cfg.loss_mask, "width_unit_record": width_rec},
+                decode={**DecodeSettings().to_dict(), "jaw_length": label_jaw_length(train_ds)})
 
     bar = None
     if progress:
