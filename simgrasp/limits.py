@@ -13,9 +13,15 @@ MAX_SEED = 2**32 - 1
 #: At the ~0.8 s a single-object trial takes per worker (experiments/results/*/timing.json,
 #: 2-CPU VM, 2026-12) that is about 22 hours of one worker.
 MAX_TRIALS = 100_000
-#: Default ``--trial-timeout`` (s): about 5 x the slowest trial measured, a 55 s clutter episode
-#: (experiments/results/clutter-oracle-fixed, 2-CPU VM, 2026-12); single trials take about 1 s.
+#: Default ``--trial-timeout`` (s) of a single-object or mu-sweep trial: a trial takes about 1 s
+#: (experiments/results/*/timing.json), a ceiling-oracle trial on a deformable up to 50 s on the
+#: loaded 2-CPU VM; the limit catches a hung detector, not a slow machine.
 DEFAULT_TRIAL_TIMEOUT_S = 300.0
+#: Default ``--trial-timeout`` (s) of a clutter episode (up to 30 attempts on a 15-object pile):
+#: 300 s was too short on a loaded machine: 9 of 20 geometric-oracle episodes on ycb50 ran past
+#: it at load 12 on the 2-CPU VM (2026-12-16), and one ceiling-oracle episode takes 484 s of
+#: CPU (121 simulated grasps; cProfile, same machine and day).
+DEFAULT_EPISODE_TIMEOUT_S = 3600.0
 #: Decoded training images kept in memory (``simgrasp train --cache-mb``): a 2,000-scene
 #: simgrasp dataset's training fold is about 1,600 x 2.2 MB (640 x 480 RGB + float32 depth).
 DEFAULT_TRAIN_CACHE_MB = 4096

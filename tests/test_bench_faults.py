@@ -367,3 +367,23 @@ def test_a_huge_run_announces_its_plan():
     assert line.startswith("plan: 100000 single trials on 2 worker(s), about ") and "min" in line
     assert plan("single", 4, 1) is None
 
+
+
+@pytest.mark.parametrize("protocol, expected", [("single", "DEFAULT_TRIAL_TIMEOUT_S"),
+                                                ("clutter", "DEFAULT_EPISODE_TIMEOUT_S")])
+def test_default_time_limit_fits_the_protocol(monkeypatch, tmp_path, protocol, expected):
+    """A clutter episode (up to 30 grasps on a pile) gets the episode limit, not a single trial's."""
+    import simgrasp.limits as limits
+    from simgrasp.bench import clutter, single
+    from simgrasp.cli import main
+
+    seen = {}
+
+    def fake_run(config, context, out, opts):
+        seen["timeout"] = opts.trial_timeout
+        raise SystemExit(0)
+
+    monkeypatch.setattr({"single": single, "clutter": clutter}[protocol], "run", fake_run)
+    with pytest.raises(SystemExit):
+        main(["bench", protocol, "--policy", "geometric", "--set", "primitives", "--out", str(tmp_path / "r")])
+    assert seen["timeout"] == getattr(limits, expected)

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 from simgrasp.bench.mu_sweep import DEFAULT_MUS
 from simgrasp.hand import DEFAULT_GRASP_FORCE, GRASP_FORCE_RANGE, MAX_WIDTH
-from simgrasp.limits import DEFAULT_TRIAL_TIMEOUT_S
+from simgrasp.limits import DEFAULT_EPISODE_TIMEOUT_S, DEFAULT_TRIAL_TIMEOUT_S
 from simgrasp.policies.base import DEFAULT_MU
 
 if TYPE_CHECKING:
@@ -74,7 +74,8 @@ def _common(p: argparse.ArgumentParser, trials_help: str | None) -> None:
     p.add_argument("--out", default=None, help="run folder (default runs/<protocol>-<policy>-...)")
     p.add_argument("--trial-timeout", type=float, default=None, metavar="S",
                    help=f"seconds one trial (a clutter episode) may run before it is recorded as a timeout and its "
-                        f"worker replaced (default {DEFAULT_TRIAL_TIMEOUT_S:g}; 0: no limit)")
+                        f"worker replaced (default {DEFAULT_TRIAL_TIMEOUT_S:g} a trial, {DEFAULT_EPISODE_TIMEOUT_S:g} a "
+                        f"clutter episode; 0: no limit)")
     p.add_argument("--restart", action="store_true",
                    help="discard the results in --out and start again (needed when the settings, the detector's "
                         "code, the checkpoint, the objects or the versions changed)")
@@ -330,7 +331,8 @@ def run(args: argparse.Namespace) -> int:
     backend, address = backend_of(args)
     b = build(args)
     out = b.out
-    timeout = DEFAULT_TRIAL_TIMEOUT_S if args.trial_timeout is None else args.trial_timeout
+    default_timeout = DEFAULT_EPISODE_TIMEOUT_S if args.protocol == "clutter" else DEFAULT_TRIAL_TIMEOUT_S
+    timeout = default_timeout if args.trial_timeout is None else args.trial_timeout
     opts = RunOptions(workers=args.workers, command=b.command, progress=not args.no_progress,
                       trial_timeout=timeout or None, restart=args.restart, identity=b.identity,
                       backend=backend, ray_address=address)
