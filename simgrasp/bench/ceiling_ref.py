@@ -50,7 +50,7 @@ def ceiling_lines(run: dict, result: str) -> list[str]:
         return ["Ceiling: no committed ceiling-oracle run on the same trials (`--policy oracle`, same set, seed, "
                 "trials, mu and grasp force) to print beside this one.", ""]
     name, s, cfg = found
-    t = s["total"]
+    t = s.get("total", {})  # a mu sweep's summary has none: it is per mu
     if "success_rate" in t:
         ceil = f"{t['success']}/{t['trials']} ({100 * t['success_rate']:.1f} %)"
     elif "grasp_success_rate" in t:
