@@ -104,6 +104,31 @@ def test_clutter_picks_a_verified_grasp_and_records_the_disturbance(cell):
     assert out.success and out.target in ("box", "cylinder")
 
 
+def test_search_order_defers_the_objects_that_failed_since_the_last_success():
+    from simgrasp.policies.ceiling import search_order
+
+    tops = {"a": 0.10, "b": 0.08, "c": 0.05, "d": 0.03}
+    assert search_order(tops) == ["a", "b", "c", "d"]  # top of the pile first
+    history = [{"target": "c", "success": False}, {"target": "d", "success": True},
+               {"target": "a", "success": False}, {"target": "b", "success": False}, {"target": "a", "success": False}]
+    # failed since the last success: a (newest), b; c failed before it and is not deferred
+    assert search_order(tops, history) == ["c", "d", "b", "a"]
+    assert search_order(tops, history, defer_failed=False) == ["a", "b", "c", "d"]
+    assert search_order(tops, [{"target": "gone", "success": False}]) == ["a", "b", "c", "d"]
+
+
+def test_clutter_search_starts_on_another_object_after_a_failure(cell):
+    cell.reset()
+    _place(cell, "box", 0.5, 0.05)
+    _place(cell, "cylinder", 0.5, -0.08)
+    assert cell.settle(1.0)
+    pol = CeilingPolicy(mu=0.4, config=CeilingConfig(clutter_successes=1))
+    pol.plan(None, cell)
+    first = pol.plan_info["order"][0]
+    pol.plan(None, cell, history=[{"target": first, "success": False}])
+    assert pol.plan_info["order"][-1] == first and pol.plan_info["order"][0] != first
+
+
 def test_opening_rule():
     assert opening_for(0.04) == pytest.approx(0.06)  # W + 2 x 10 mm
     assert opening_for(0.02) == pytest.approx(0.03)  # W + 2 x 0.25 W

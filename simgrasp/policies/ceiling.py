@@ -18,6 +18,10 @@ upper bound.
 * Clutter: candidates on every object in the workspace, top of the pile first;
   of the first :attr:`CeilingConfig.clutter_successes` verified successes the
   one that moves the other objects least (summed displacement) is executed.
+  The objects that failed since the episode's last success are searched last
+  (:func:`search_order`): the budget goes to the rest of the pile first instead
+  of to the same failing object again, which the protocol's three-failures rule
+  would otherwise turn into the end of the episode.
 * No success within ``budget`` simulated candidates: the candidate that lifted
   its object highest goes first (it fails, honestly recorded).
 
@@ -50,10 +54,28 @@ class CeilingConfig:
     budget: int = DEFAULT_BUDGET  # candidates simulated per attempt, at most
     samples_per_object: int = 16  # antipodal samples proposed per object
     clutter_successes: int = 2  # verified successes compared for disturbance in clutter (each costs a grasp)
+    defer_failed: bool = True  # clutter: objects that failed since the last success are searched last
     # The TCP goes no deeper than this below the object's top: the Franka finger is
     # 54 mm long from the hand's palm (assets/panda/hand_body.xml) and the palm must clear the top.
     max_depth_below_top: float = 0.04
     min_depth_below_top: float = 0.005
+
+
+def search_order(tops: dict[str, float], history: Any = None, defer_failed: bool = True) -> list[str]:
+    """The objects in the order a clutter search tries them: highest top first, except that the targets
+    of the attempts that failed since the episode's last success go last (the latest failure last).
+
+    ``tops``: each object's top height; ``history``: the episode's attempt records (oldest first).
+    """
+    failed: list[str] = []  # newest first
+    for rec in reversed(list(history or []) if defer_failed else []):
+        if rec.get("success"):
+            break
+        t = rec.get("target")
+        if t in tops and t not in failed:
+            failed.append(t)
+    fresh = sorted((n for n in tops if n not in failed), key=lambda n: -tops[n])
+    return fresh + failed[::-1]
 
 
 def _state_seed(cell: Any, names: list[str]) -> int:
@@ -126,7 +148,10 @@ class CeilingPolicy(Policy):
         return out + [g for _, g in sampled]
 
     # ---------------------------------------------------------- verification
-    def propose(self, obs: Any, cell: Any) -> list[WorldGrasp]:
+    #: the clutter search reads the episode's attempts (:func:`search_order`)
+    uses_history = True
+
+    def propose(self, obs: Any, cell: Any, history: Any = None) -> list[WorldGrasp]:
         names = [n for n in cell.active_objects() if cell.in_workspace(n)]
         self.plan_info = info = {"proposed": 0, "simulated": 0, "verified_success": 0, "disturbance": None,
                                  "outcomes": {}, "settings": asdict(self.config)}
@@ -140,7 +165,10 @@ class CeilingPolicy(Policy):
         # Each object's parts and hulls once per attempt: every object is an obstacle to every other's fingers.
         parts = {n: cell.object_parts_world(n) for n in names}
         hulls = {n: object_hulls(cell.spec(n), *cell.object_pose(n)) for n in cell.active_objects()}
-        order = sorted(names, key=lambda n: -max(float(v[:, 2].max()) for v in parts[n]))
+        tops = {n: max(float(v[:, 2].max()) for v in parts[n]) for n in names}
+        order = search_order(tops, history if clutter else None, self.config.defer_failed)
+        if clutter:
+            info["order"] = order
         per_object = [self._proposals(cell, n, parts[n], hulls, rng) for n in order]
         # In clutter the budget is shared round robin (top of the pile first), so every object's
         # best candidates are tried before any object's tenth.
