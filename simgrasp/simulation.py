@@ -82,6 +82,11 @@ class CellConfig:
     drop_rise: float = rules.DROP_RISE
     grasp_force: float = grip.DEFAULT_GRASP_FORCE  # N, F_max of the gripper servo
     max_object_speed: float = 20.0  # m/s; faster = unstable simulation
+    # MuJoCo island sleeping (mjENBL_SLEEP) once a clutter pile has settled (:meth:`Cell.allow_sleep`):
+    # objects at rest are not integrated until an awake body (the hand, a falling object) touches
+    # them.  Changes outcomes (contact dynamics are chaotic), so off unless a run asks for it
+    # (``bench clutter --sleep``, recorded in config.json); benchmarks/bench_sleep.py validates it.
+    sleep: bool = False
     width: int = 640
     height: int = 480
 
@@ -291,6 +296,30 @@ class Cell:
     def restore(self, snap: mujoco.MjData) -> None:
         """Put the physics back exactly as it was at :meth:`snapshot` (``mj_copyData``: bit-identical)."""
         mujoco.mj_copyData(self.data, self.model, snap)
+
+    def allow_sleep(self, on: bool = True) -> None:
+        """Let resting objects sleep (MuJoCo island sleeping) from now on, or wake everything and stop.
+
+        MuJoCo's rules (4.1: engine_sleep.c, "Sleeping islands" in the programming guide): a tree
+        sleeps once its whole contact island stays under ``opt.sleep_tolerance`` for a few steps;
+        trees with actuators (the arm) never do; a sleeping island wakes when an awake body
+        touches it or its qpos / qvel / applied forces are set (parking and placing objects do).
+        Contacts between sleeping bodies are not computed, so the contact monitor sees only the
+        awake ones: a sleeping object's resting load is not read.  :meth:`snapshot` /
+        :meth:`restore` (``mj_copyData``) keep the sleep state, as MuJoCo requires for an exact
+        restore.  Enable only after at least one step (MuJoCo computes static bodies then).
+        """
+        m = self.model
+        bit = int(mujoco.mjtEnableBit.mjENBL_SLEEP)
+        if on:
+            m.opt.enableflags |= bit
+        else:
+            m.opt.enableflags &= ~bit
+
+    def sleeping_objects(self) -> list[str]:
+        """Objects whose tree MuJoCo has put to sleep now."""
+        m, d = self.model, self.data
+        return [n for n, b in zip(self._names, self._body) if d.tree_asleep[m.body_treeid[b]] >= 0]
 
     def gripper_width(self) -> float:
         return float(self.data.ten_length[self._tendon])

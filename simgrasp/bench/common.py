@@ -76,10 +76,10 @@ class WorkerContext:
 
     @property
     def cell_config(self) -> CellConfig:
-        """The cell's configuration for this run (its grasp force)."""
+        """The cell's configuration for this run (its grasp force, island sleeping)."""
         from simgrasp.simulation import CellConfig
 
-        return CellConfig(grasp_force=self.params.force)
+        return CellConfig(grasp_force=self.params.force, sleep=self.params.sleep)
 
     @property
     def sensor(self) -> SensorModel:

@@ -71,6 +71,8 @@ class RunConfig:
     max_candidates: int | None = None
     #: clutter with ``--suppress-failed``; recorded only when on, so older configs stay as they were.
     suppress_failed: bool = False
+    #: clutter with ``--sleep`` (MuJoCo island sleeping once the pile settled); recorded only when on.
+    sleep: bool = False
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON of config.json ``run``."""
@@ -85,6 +87,8 @@ class RunConfig:
                 d[k] = list(v) if isinstance(v, tuple) else v
         if self.suppress_failed:
             d["suppress_failed"] = True
+        if self.sleep:
+            d["sleep"] = True
         return d
 
     @classmethod
@@ -102,6 +106,7 @@ class RunConfig:
         if kw.get("mus") is not None:
             kw["mus"] = tuple(kw["mus"])
         kw["suppress_failed"] = bool(d.get("suppress_failed", False))
+        kw["sleep"] = bool(d.get("sleep", False))
         return cls(**kw)
 
     def count(self, name: str) -> int:
@@ -126,7 +131,8 @@ class RunConfig:
         return TrialContext(policy=self.policy, objects=self.objects, width=self.width, mu=mu,
                             grasp_force=self.grasp_force, sensor=self.sensor, max_candidates=self.max_candidates,
                             pictures_dir=pictures_dir, picture_rate_success=self.picture_rate_success,
-                            picture_rate_failure=self.picture_rate_failure, suppress_failed=self.suppress_failed)
+                            picture_rate_failure=self.picture_rate_failure, suppress_failed=self.suppress_failed,
+                            sleep=self.sleep)
 
 
 @dataclass(frozen=True)
@@ -144,6 +150,7 @@ class TrialContext:
     picture_rate_success: float = PICTURE_RATE_SUCCESS
     picture_rate_failure: float = PICTURE_RATE_FAILURE
     suppress_failed: bool = False
+    sleep: bool = False
 
     def to_dict(self) -> dict[str, Any]:
         d: dict[str, Any] = {"policy": self.policy.to_dict(), "objects": self.objects, "mu": self.mu,
@@ -153,6 +160,8 @@ class TrialContext:
                              "picture_rate_failure": self.picture_rate_failure}
         if self.suppress_failed:
             d["suppress_failed"] = True
+        if self.sleep:
+            d["sleep"] = True
         return d
 
     @classmethod
@@ -162,7 +171,8 @@ class TrialContext:
                   "picture_rate_failure"):
             if d.get(k) is not None:
                 kw[k] = d[k]
-        return cls(policy=PolicySpec.from_dict(d["policy"]), suppress_failed=bool(d.get("suppress_failed")), **kw)
+        return cls(policy=PolicySpec.from_dict(d["policy"]), suppress_failed=bool(d.get("suppress_failed")),
+                   sleep=bool(d.get("sleep")), **kw)
 
     def with_mu(self, mu: float) -> TrialContext:
         return replace(self, mu=mu)

@@ -47,6 +47,9 @@ def clutter_scene(ctx: WorkerContext, objects: list[ObjectSpec], seed: int) -> t
     cell = ctx.cells["clutter"] = make_cell(objects, ctx.sensor, ctx.cell_config)
     cell.reset()
     info = dump_clutter(cell, [o.name for o in objects], np.random.default_rng(seed)).to_dict()
+    # The pile is dumped and settled awake (the same pile with or without sleeping); resting
+    # objects may sleep from the first attempt on.
+    cell.allow_sleep(cell.config.sleep)
     info["in_workspace"] = [n for n in cell.active_objects() if cell.in_workspace(n)]
     return cell, info
 

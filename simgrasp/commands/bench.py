@@ -114,6 +114,10 @@ def register(subparsers) -> None:
                    help="image policies leave out the image region (20 mm around it) of the grasps that failed "
                         "since the last success, instead of repeating them (simgrasp.policies.suppress; off by "
                         "default)")
+    p.add_argument("--sleep", action="store_true",
+                   help="MuJoCo island sleeping once the pile has settled: objects at rest are not simulated until "
+                        "something touches them; faster, but outcomes differ from a run without it (validated in "
+                        "benchmarks/bench_sleep.md; recorded in config.json; off by default)")
     p = sub.add_parser("mu-sweep", help="w_c = mu * w_o for several mu (paper 7.1)")
     _common(p, "grasps per mu (default 100)")
     p.add_argument("--mu", default=None, help="comma-separated mu values in (0, 1] (default "
@@ -259,6 +263,10 @@ def build(args: argparse.Namespace) -> BenchRun:
             run = replace(run, suppress_failed=True)
             cmd += ["--suppress-failed"]
             tag += "-suppress"
+        if args.sleep:  # only when on, like --suppress-failed
+            run = replace(run, sleep=True)
+            cmd += ["--sleep"]
+            tag += "-sleep"
     if sensor.slug:
         tag += f"-{sensor.slug}"
     out = Path(args.out) if args.out else simgrasp.ROOT / "runs" / f"{proto}-{policy.slug}-{set_slug}-{width}-{tag}"
