@@ -3,12 +3,14 @@
 :func:`_reference` is the monitor as it was before the contact-set cache (every step: classify both
 sides of every contact, sum forces over all (object, body) bins).  Both run side by side at every
 physics step of real grasps: a rigid box next to a second box (collisions, table, squeeze) and a flex
-block (contacts with ``geom = -1``), and must agree bit for bit.
+block (contacts with ``geom = -1``), and must agree bit for bit, in both of the monitor's passes (the
+Python loop for a few rows, the NumPy one for many: ``VECTOR_ROWS``).
 """
 import numpy as np
 import pytest
 
 import simgrasp  # noqa: F401
+from simgrasp.cell import contacts
 from simgrasp.cell.contacts import LEFT, RIGHT, ROBOT, TABLE, ContactMonitor
 from simgrasp.grasp.grasp import WorldGrasp
 from simgrasp.objects.material import DEFORMABLE, Material
@@ -64,6 +66,13 @@ class _Reference:
         np.maximum(self.peak_squeeze, self.squeeze, out=self.peak_squeeze)
 
 
+@pytest.fixture(params=["loop", "numpy"])
+def monitor_pass(request, monkeypatch):
+    """Run the test with the monitor's Python loop for every contact set, then with its NumPy pass."""
+    monkeypatch.setattr(contacts, "VECTOR_ROWS", 10**9 if request.param == "loop" else 0)
+    return request.param
+
+
 def _side_by_side(cell, grasp, target, collide_until):
     ref, lean = _Reference(cell.contacts), ContactMonitor(cell.contacts)
     steps = [0]
@@ -87,7 +96,7 @@ def _side_by_side(cell, grasp, target, collide_until):
 
 
 @pytest.mark.parametrize("yaw", [0.0, 1.2])
-def test_lean_monitor_matches_the_reference_on_rigid_boxes(yaw):
+def test_lean_monitor_matches_the_reference_on_rigid_boxes(yaw, monitor_pass):
     cell = Cell([box(), box()])
     try:
         a, b = cell.object_names()
@@ -100,7 +109,7 @@ def test_lean_monitor_matches_the_reference_on_rigid_boxes(yaw):
         cell.close()
 
 
-def test_lean_monitor_matches_the_reference_on_a_flex_object():
+def test_lean_monitor_matches_the_reference_on_a_flex_object(monitor_pass):
     cell = Cell([soft_block()])
     try:
         cell.set_object_pose("soft", (0.5, 0.0, cell.resting_height("soft") + 0.001))

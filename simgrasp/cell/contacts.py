@@ -27,6 +27,10 @@ import numpy as np
 OTHER, TABLE, ROBOT, LEFT, RIGHT, OBJECT = 0, 1, 2, 3, 4, 5
 #: Contact-set plans kept per model (a few kB each).
 PLAN_CACHE = 4096
+#: Contact sets with more object-side rows than this are read with NumPy (bincount, fmax) instead
+#: of a Python loop: a settled pile has hundreds of rows, a single object a handful.  Both add each
+#: sum's terms in row order from 0.0, so they give the same bits (tests/test_cell_contacts.py).
+VECTOR_ROWS = 16
 
 
 class ContactTable:
@@ -140,6 +144,13 @@ class _Plan:
     pair: list  # index of each row's (object, other body) pair
     pair_obj: list  # object index of each pair
     finger: list  # LEFT, RIGHT or another kind: the other side of each row
+    # the same as arrays, for the NumPy pass (contact sets with many rows)
+    pair_a: np.ndarray = None  # index of each row's pair
+    pair_obj_a: np.ndarray = None  # object index of each pair
+    left_rows: np.ndarray = None  # positions (in rows) of the rows the left finger is the other side of
+    left_obj: np.ndarray = None  # their object indices
+    right_rows: np.ndarray = None
+    right_obj: np.ndarray = None
 
 
 def _plan(table: ContactTable, data: mujoco.MjData) -> _Plan:
@@ -157,7 +168,10 @@ def _plan(table: ContactTable, data: mujoco.MjData) -> _Plan:
     # order a bincount over (object, body) bins adds them in
     key = ro.astype(np.int64) * (table.model.nbody + 1) + (ob + 1)
     _, first, pair = np.unique(key, return_index=True, return_inverse=True)
-    return _Plan(touch, tab, sel // 2, ro.tolist(), pair.ravel().tolist(), ro[first].tolist(), ok.tolist())
+    pair = pair.ravel()
+    left, right = np.flatnonzero(ok == LEFT), np.flatnonzero(ok == RIGHT)
+    return _Plan(touch, tab, sel // 2, ro.tolist(), pair.tolist(), ro[first].tolist(), ok.tolist(),
+                 pair, ro[first], left, ro[left], right, ro[right])
 
 
 @dataclass
@@ -214,9 +228,14 @@ class ContactMonitor:
             return
         t = self.table
         if t.elliptic:
-            adr = data.contact.efc_address[p.rows].tolist()
+            adr = data.contact.efc_address[p.rows]
+            if len(p.rows) > VECTOR_ROWS:
+                ef = data.efc_force
+                self._fold_arrays(p, np.where(adr >= 0, ef[np.maximum(adr, 0)], 0.0) if len(ef) else
+                                  np.zeros(len(adr)))
+                return
             ef = data.efc_force
-            f = [float(ef[a]) if a >= 0 else 0.0 for a in adr]
+            f = [float(ef[a]) if a >= 0 else 0.0 for a in adr.tolist()]
         else:
             f = t.normal_forces(data, np.isin(np.arange(data.ncon), p.rows))[p.rows].tolist()
         tot = [0.0] * len(p.pair_obj)
@@ -238,6 +257,17 @@ class ContactMonitor:
             sq[o] = v
             if v > psq[o]:
                 psq[o] = v
+
+    def _fold_arrays(self, p: _Plan, f: np.ndarray) -> None:
+        """The loop of :meth:`update` in NumPy: bincount adds each bin's terms in row order from 0.0 as
+        the loop does; fmax keeps the old value against NaN as ``v > old`` does."""
+        n = self.table.n_obj
+        tot = np.bincount(p.pair_a, weights=f, minlength=len(p.pair_obj))
+        np.fmax.at(self.peak_force, p.pair_obj_a, tot)
+        left = np.bincount(p.left_obj, weights=f[p.left_rows], minlength=n)
+        right = np.bincount(p.right_obj, weights=f[p.right_rows], minlength=n)
+        np.minimum(left, right, out=self.squeeze)
+        np.fmax(self.peak_squeeze, self.squeeze, out=self.peak_squeeze)
 
 
 def hand_contacts(table: ContactTable, data: mujoco.MjData, target: int) -> tuple[set[int], bool, bool, bool]:
