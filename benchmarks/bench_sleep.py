@@ -113,7 +113,10 @@ def measure(a: argparse.Namespace) -> dict:
            "sets": {}}
     for s in a.sets:
         base = ["bench", "clutter", "--policy", a.policy, "--set", s, "--episodes", str(a.episodes),
-                "--seed", str(a.seed), "--workers", str(a.workers), "--no-pictures", "--report-videos", "0"]
+                "--seed", str(a.seed), "--workers", str(a.workers), "--no-pictures", "--report-videos", "0",
+                # no time limit: on a loaded machine an episode can run past the default, and a
+                # timeout would depend on the load, not on the physics
+                "--trial-timeout", "0"]
         row = {}
         for mode, extra in (("off", []), ("on", ["--sleep"])):
             out = tmp / f"{s}-{mode}"
