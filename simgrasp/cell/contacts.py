@@ -195,8 +195,9 @@ class ContactMonitor:
         self._p: _Plan | None = None
         self._touched_key: bytes | None = None  # the last contact set whose touches were recorded
 
-    def _current(self, data: mujoco.MjData) -> tuple[bytes, _Plan]:
-        con = data.contact
+    def _current(self, data: mujoco.MjData, con=None) -> tuple[bytes, _Plan]:
+        if con is None:
+            con = data.contact
         key = con.geom.tobytes()
         if self.table.has_flex:
             key += con.flex.tobytes()
@@ -215,7 +216,8 @@ class ContactMonitor:
         if data.ncon == 0:
             self.squeeze[:] = 0.0
             return
-        key, p = self._current(data)
+        con = data.contact  # each access builds the contact list's views: once a step
+        key, p = self._current(data, con)
         if collide and key != self._touched_key:  # touches depend on the contact set only
             self._touched_key = key
             if len(p.touch):
@@ -228,7 +230,7 @@ class ContactMonitor:
             return
         t = self.table
         if t.elliptic:
-            adr = data.contact.efc_address[p.rows]
+            adr = con.efc_address[p.rows]
             if len(p.rows) > VECTOR_ROWS:
                 ef = data.efc_force
                 self._fold_arrays(p, np.where(adr >= 0, ef[np.maximum(adr, 0)], 0.0) if len(ef) else
