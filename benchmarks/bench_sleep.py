@@ -101,7 +101,7 @@ def _totals(recs: dict[str, dict]) -> dict:
     return t
 
 
-def measure(a: argparse.Namespace) -> dict:
+def measure(a: argparse.Namespace, save=None) -> dict:
     import simgrasp  # noqa: F401  (version below)
 
     head = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"], capture_output=True,
@@ -128,6 +128,8 @@ def measure(a: argparse.Namespace) -> dict:
         row["compare"] = compare(off, on)
         res["sets"][s] = row
         print(json.dumps(row["totals"]), file=sys.stderr, flush=True)
+        if save is not None:  # after every set: a long validation cut short keeps what it measured
+            save(res)
     return res
 
 
@@ -193,9 +195,11 @@ def main() -> None:
     a = ap.parse_args()
     stem = "bench_sleep" + (f"-{a.tag}" if a.tag else "")
     JSON, MD = BENCH / f"{stem}.json", BENCH / f"{stem}.md"
-    res = json.loads(JSON.read_text()) if a.report else measure(a)
-    if not a.report and not a.no_write:
-        JSON.write_text(json.dumps(res, indent=1) + "\n")
+    def save(res: dict) -> None:
+        if not a.no_write:
+            JSON.write_text(json.dumps(res, indent=1) + "\n")
+
+    res = json.loads(JSON.read_text()) if a.report else measure(a, save)
     md = report(res)
     if not a.no_write:
         MD.write_text(md)
