@@ -5,6 +5,8 @@ better split into several run folders.
 """
 from __future__ import annotations
 
+import math
+
 from simgrasp.errors import SimgraspError
 
 #: Seeds are non-negative 32-bit integers: numpy's SeedSequence refuses negative ones.
@@ -49,8 +51,6 @@ def check_count(value: int | None, name: str, most: int = MAX_TRIALS) -> int | N
 
 def check_timeout(seconds: float, name: str = "--trial-timeout") -> float:
     """A time limit in seconds; 0 turns it off."""
-    import math
-
     if not (math.isfinite(seconds) and seconds >= 0):
         raise SimgraspError(f"{name} must be a number of seconds >= 0 (0: no limit), got {seconds}")
     return float(seconds)

@@ -28,6 +28,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from simgrasp.robot import fk, ik
+
 #: Largest TCP deviation from the straight path at a segment's joint-space midpoint (m, rad).
 MAX_PATH_DEVIATION = 0.002
 MAX_ANGLE_DEVIATION = np.deg2rad(2.0)
@@ -64,8 +66,6 @@ def _deviation(T_a: np.ndarray, T_b: np.ndarray) -> tuple[float, float]:
 
 def _segment(T_base_world, start, end, yaw, q_a, q_b, a0, a1, depth):
     """Joint waypoints strictly after q_a up to q_b for the path fraction [a0, a1], or None."""
-    from simgrasp.robot import fk, ik
-
     am = 0.5 * (a0 + a1)
     T_mid = T_base_world @ tcp_pose((1 - am) * start + am * end, yaw)
     dp, da = _deviation(fk(0.5 * (q_a + q_b)), T_mid)
@@ -83,8 +83,6 @@ def _segment(T_base_world, start, end, yaw, q_a, q_b, a0, a1, depth):
 
 
 def _line(T_base_world: np.ndarray, start: np.ndarray, end: np.ndarray, yaw: float, n: int, q_near: np.ndarray):
-    from simgrasp.robot import ik
-
     alphas = np.linspace(0.0, 1.0, n)
     qs: list[np.ndarray] = []
     q = q_near
@@ -120,8 +118,6 @@ def plan_grasp(
     Waypoints every ``waypoint_step`` on the descent (close to the object) and
     every ``lift_step`` on the lift, both refined by the path check.
     """
-    from simgrasp.robot import ik
-
     T_base_world = np.linalg.inv(T_world_base)
     p = np.asarray(position, float)
     up = np.array([0.0, 0.0, 1.0])

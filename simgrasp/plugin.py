@@ -106,7 +106,7 @@ class DetectorCamera:
 
     def workspace_mask(self) -> np.ndarray:
         """(height, width) bool: pixels inside the workspace polygon."""
-        import cv2
+        import cv2  # lazy: ~35 ms, and only a detector that asks for the mask needs it
 
         mask = np.zeros((self.height, self.width), np.uint8)
         cv2.fillPoly(mask, [np.round(self.workspace_polygon).astype(np.int32)], 1)

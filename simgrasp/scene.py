@@ -18,9 +18,12 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+import mujoco
 import numpy as np
 
 import simgrasp
+from simgrasp.gripper import ACTUATOR, MAX_WIDTH, add_gripper_actuator
+from simgrasp.objects.mjcf import add_object
 from simgrasp.objects.spec import ObjectSpec
 
 SCENE_XML = simgrasp.ASSETS / "scene.xml"
@@ -106,11 +109,6 @@ def build_spec(objects: Sequence[ObjectSpec], scene_xml: str | Path = SCENE_XML)
 
     Returns (spec, names) with ``names`` the objects' body names in order.
     """
-    import mujoco
-
-    from simgrasp.gripper import ACTUATOR, MAX_WIDTH, add_gripper_actuator
-    from simgrasp.objects.mjcf import add_object
-
     spec = mujoco.MjSpec.from_file(str(scene_xml))
     if spec.actuator(ACTUATOR) is None:
         add_gripper_actuator(spec)

@@ -24,7 +24,7 @@ import numpy as np
 
 from simgrasp.bench.common import WorkerContext, attempt, context, guarded
 from simgrasp.bench.config import RunConfig, TrialContext
-from simgrasp.errors import SimgraspError
+from simgrasp.errors import SimgraspError, SimulationError
 from simgrasp.runner import TrialSpec, derive_seed
 
 if TYPE_CHECKING:
@@ -65,8 +65,8 @@ def run_episode(spec: TrialSpec, ctx: WorkerContext | None = None) -> dict[str, 
 
 
 def _episode(spec: TrialSpec, ctx: WorkerContext | None = None) -> dict[str, Any]:
+    # lazy: the scene modules load MuJoCo, trimesh and scipy; `simgrasp --help` loads this module
     from simgrasp.bench.world import clear_after_grasp, clutter_scene
-    from simgrasp.errors import SimulationError
 
     p = spec.params
     ctx = ctx or context(p["context"])
@@ -165,7 +165,7 @@ def _episode(spec: TrialSpec, ctx: WorkerContext | None = None) -> dict[str, Any
 
 
 def run(run_cfg: RunConfig, ctx: TrialContext, out_dir: Path, opts: RunOptions) -> dict[str, Any]:
-    from simgrasp.bench.protocol import execute
+    from simgrasp.bench.protocol import execute  # lazy: the protocol imports this module (and MuJoCo)
 
     return execute(run_cfg, specs(run_cfg, ctx), run_episode, out_dir, opts,
                    score=lambda ep: (int(ep.get("successes", 0)), int(ep.get("attempts", 0))))

@@ -20,14 +20,22 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol
 
 from simgrasp.bench.config import PICTURE_RATE_FAILURE, PICTURE_RATE_SUCCESS, TrialContext
+from simgrasp.bench.facts import aimed_at, object_facts, snapshot
+from simgrasp.bench.pictures import save_observation
 from simgrasp.bench.record import Attempt, rounded
 from simgrasp.errors import PolicyError, SimgraspError
 from simgrasp.grasp.grasp import WorldGrasp
+from simgrasp.grasp.world import to_image
+from simgrasp.observation import Observation, perceive, plan
+from simgrasp.policies.base import MAX_OPENING
+from simgrasp.policies.image import DetectorPolicy
+from simgrasp.policies.registry import build_policy
+from simgrasp.policies.suppress import SuppressConfig
 from simgrasp.runner import derive_seed
+from simgrasp.selection import choose
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:  # the simulation loads MuJoCo and the sensors OpenCV: `simgrasp --help` loads this module
     from simgrasp.objects.spec import ObjectSpec
-    from simgrasp.observation import Observation
     from simgrasp.sensors import SensorModel
     from simgrasp.simulation import Cell, CellConfig
 
@@ -51,7 +59,7 @@ def safe_name(text: str) -> str:
 
 def load_objects(name_or_dir: str) -> list:
     """The object set behind ``--set NAME`` / ``--objects DIR`` (one-line error if it cannot be loaded)."""
-    from simgrasp.objects.library import load_object_set
+    from simgrasp.objects.library import load_object_set  # lazy: trimesh, scipy and MuJoCo (~1.5 s)
 
     try:
         objs = list(load_object_set(name_or_dir))
@@ -77,7 +85,7 @@ class WorkerContext:
     @property
     def cell_config(self) -> CellConfig:
         """The cell's configuration for this run (its grasp force)."""
-        from simgrasp.simulation import CellConfig
+        from simgrasp.simulation import CellConfig  # lazy: MuJoCo (see TYPE_CHECKING)
 
         return CellConfig(grasp_force=self.params.force)
 
@@ -106,8 +114,6 @@ _CONTEXTS: dict[str, WorkerContext] = {}
 
 def context(params: dict) -> WorkerContext:
     """The cached :class:`WorkerContext` for ``params`` (a :class:`TrialContext` as a spec carries it)."""
-    from simgrasp.policies.registry import build_policy
-
     key = json.dumps(params, sort_keys=True)
     ctx = _CONTEXTS.get(key)
     if ctx is None:
@@ -124,9 +130,6 @@ def context(params: dict) -> WorkerContext:
 
 def with_suppression(policy: Planner) -> Planner:
     """``policy`` leaving out the image regions of failed grasps (``--suppress-failed``); image policies only."""
-    from simgrasp.policies.image import DetectorPolicy
-    from simgrasp.policies.suppress import SuppressConfig
-
     if not isinstance(policy, DetectorPolicy):
         raise SimgraspError(f"--suppress-failed needs an image policy (a network or a detector plug-in), "
                             f"not {getattr(policy, 'name', type(policy).__name__)}")
@@ -188,8 +191,6 @@ def attempt(ctx: WorkerContext, cell: Cell, target: str | None, seed: int, pic_i
     ``history``: the episode's earlier attempt records, for a policy that uses them
     (:mod:`simgrasp.policies.suppress`); the protocol passes them and nothing more.
     """
-    from simgrasp.observation import perceive, plan
-
     sensor = ctx.sensor
     obs = perceive(cell, sensor, seed, calib_seed)
     t0 = time.perf_counter()
@@ -206,10 +207,6 @@ def attempt(ctx: WorkerContext, cell: Cell, target: str | None, seed: int, pic_i
     out = Attempt(target, plan_time=round(plan_time, 6), plan_info=getattr(ctx.policy, "plan_info", None))
     if not grasps:
         return out
-    from simgrasp.bench.facts import aimed_at, object_facts, snapshot
-    from simgrasp.policies.base import MAX_OPENING
-    from simgrasp.selection import choose
-
     choice = choose(cell, grasps, ctx.max_candidates)
     g = choice.grasp
     snap = snapshot(cell, [target] if target is not None else
@@ -227,15 +224,11 @@ def attempt(ctx: WorkerContext, cell: Cell, target: str | None, seed: int, pic_i
     if target is None:
         facts["object_measured"] = measured
     try:
-        from simgrasp.grasp.world import to_image
-
         ig = to_image(g, obs.camera)
         facts["image_grasp"] = {k: round(float(v), 3) for k, v in vars(ig).items() if v is not None}
     except (SimgraspError, ValueError, FloatingPointError):
         ig = None
     if ig is not None and ctx.pictures is not None and picture_wanted(seed, outcome.success, ctx.params):
-        from simgrasp.bench.pictures import save_observation
-
         facts["picture"] = save_observation(ctx.pictures / f"{safe_name(pic_id)}.obs.png", obs.rgb, ig)
     # The executed grasp at full precision: a replay (simgrasp.bench.replay) executes the very same grasp.
     out.grasp_exact = g.to_dict()

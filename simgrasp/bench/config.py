@@ -114,7 +114,7 @@ class RunConfig:
     @property
     def sensor_model(self) -> SensorModel:
         """The run's sensor model (a run config without one: the default, as when that run was made)."""
-        from simgrasp.sensors import SensorModel
+        from simgrasp.sensors import SensorModel  # lazy: see TYPE_CHECKING
 
         return SensorModel.from_dict(self.sensor)
 
@@ -180,6 +180,6 @@ class TrialContext:
 
     @property
     def sensor_model(self) -> SensorModel:
-        from simgrasp.sensors import SensorModel
+        from simgrasp.sensors import SensorModel  # lazy: see TYPE_CHECKING
 
         return SensorModel.from_dict(self.sensor)

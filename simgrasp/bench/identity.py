@@ -19,9 +19,11 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+import simgrasp
+from simgrasp.policies.registry import PolicySpec, policy_sources, settings_files
+
 if TYPE_CHECKING:
     from simgrasp.objects.spec import ObjectSpec
-    from simgrasp.policies.registry import PolicySpec
 
 #: Identity keys in the words a refusal uses.
 LABELS = {
@@ -89,8 +91,6 @@ def folder_digest(folder: Path) -> str:
 
 def git_commit() -> str | None:
     """The checkout's commit (with ``-dirty`` when tracked files changed), or None outside git."""
-    import simgrasp
-
     try:
         rev = subprocess.run(["git", "rev-parse", "HEAD"], cwd=simgrasp.ROOT, capture_output=True, text=True, timeout=10)
         if rev.returncode != 0:
@@ -104,9 +104,6 @@ def git_commit() -> str | None:
 
 def run_identity(policy: PolicySpec, objects: Iterable[ObjectSpec]) -> dict:
     """The identity of a run of ``policy`` (a PolicySpec) on ``objects`` with this installation."""
-    import simgrasp
-    from simgrasp.policies.registry import policy_sources, settings_files
-
     return {
         "checkpoint_sha256": policy.checkpoint_sha256,
         "policy_sources": policy_sources(policy),

@@ -36,6 +36,6 @@ def specs(run: RunConfig, ctx: TrialContext) -> list[TrialSpec]:
 
 
 def run(run_cfg: RunConfig, ctx: TrialContext, out_dir: Path, opts: RunOptions) -> dict[str, Any]:
-    from simgrasp.bench.protocol import execute
+    from simgrasp.bench.protocol import execute  # lazy: the protocol imports this module (and MuJoCo)
 
     return execute(run_cfg, specs(run_cfg, ctx), single.run_trial, out_dir, opts)

@@ -5,6 +5,8 @@ red "I" is the closing width w_c (the line between the jaws when they close,
 with short bars at its ends).  Pictures are drawn from what a trial saved
 (the camera's RGB and the executed grasp projected back into the image), so
 ``simgrasp bench report`` can redraw them from the run folder alone.
+
+cv2 is imported in the functions that draw: every trial module imports this one, and `simgrasp --help` loads it.
 """
 from __future__ import annotations
 
@@ -39,7 +41,7 @@ def crop_box(shape: tuple[int, ...], x: float, y: float, size: int = CROP) -> tu
 
 def draw_grasp(rgb: np.ndarray, g: Grasp, thickness: int = 2) -> np.ndarray:
     """A copy of ``rgb`` (H, W, 3 uint8) with the figure-5 overlay of ``g``."""
-    import cv2
+    import cv2  # lazy: module doc
 
     img = np.ascontiguousarray(rgb[..., :3], dtype=np.uint8).copy()
     rect = grasp_to_rect(g)
@@ -61,7 +63,7 @@ def draw_grasp(rgb: np.ndarray, g: Grasp, thickness: int = 2) -> np.ndarray:
 
 def save_observation(path: Path, rgb: np.ndarray, g: Grasp) -> dict:
     """Save the crop of ``rgb`` around ``g`` as PNG; return the crop box and the grasp in crop pixels."""
-    import cv2
+    import cv2  # lazy: module doc
 
     x0, y0, x1, y1 = crop_box(rgb.shape, g.x, g.y)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -72,7 +74,7 @@ def save_observation(path: Path, rgb: np.ndarray, g: Grasp) -> dict:
 
 def render_picture(obs_png: Path, grasp: dict, box: list[int], out_png: Path, caption: str | None = None) -> Path:
     """Draw the saved crop with its grasp (image coordinates of the full frame) into ``out_png``."""
-    import cv2
+    import cv2  # lazy: module doc
 
     bgr = cv2.imread(str(obs_png), cv2.IMREAD_COLOR)
     if bgr is None:

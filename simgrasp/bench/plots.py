@@ -3,8 +3,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from simgrasp.bench.summary import KINDS
+
 
 def _plt():
+    # lazy: matplotlib costs ~0.5 s, and only drawing a plot needs it
     import matplotlib
 
     matplotlib.use("Agg")
@@ -25,8 +28,6 @@ def per_object_success(per_object: dict[str, dict[str, int]], out: Path, title: 
     ``per_object``: {object: {kind: trials}} (kinds of :func:`simgrasp.bench.summary.kind`).
     Objects are sorted by success share, the worst at the bottom.
     """
-    from simgrasp.bench.summary import KINDS
-
     plt = _plt()
     tot = {n: max(sum(c.values()), 1) for n, c in per_object.items()}
     names = sorted(per_object, key=lambda n: (per_object[n].get("success", 0) / tot[n], n))

@@ -16,10 +16,12 @@ import json
 import os
 import platform
 import shlex
+import shutil
 import sys
 from pathlib import Path
 from typing import Any
 
+import simgrasp
 from simgrasp.bench.identity import changes, git_commit
 from simgrasp.errors import SimgraspError
 
@@ -49,8 +51,6 @@ def read_json(path: Path) -> Any:
 
 
 def provenance(command: list[str]) -> dict:
-    import simgrasp
-
     versions = {"python": platform.python_version()}
     for mod in ("mujoco", "numpy", "torch"):
         m = sys.modules.get(mod)
@@ -89,8 +89,6 @@ RESULTS = (TRIALS, SUMMARY, TIMING, REPORT, PICTURES, "plots")
 
 def discard_results(out_dir: Path) -> None:
     """Remove a run's results (``--restart``); config.json is rewritten by :func:`prepare`."""
-    import shutil
-
     for name in RESULTS:
         p = Path(out_dir) / name
         if p.is_dir():

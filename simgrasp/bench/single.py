@@ -50,6 +50,7 @@ def run_trial(spec: TrialSpec, ctx: WorkerContext | None = None) -> dict[str, An
     ``ctx``: the worker context to use instead of the one built from the spec (a replay
     brings its own, whose policy executes the recorded grasp).
     """
+    # lazy: the scene modules load MuJoCo, trimesh and scipy; `simgrasp --help` loads this module
     from simgrasp.bench.world import single_object_scene
 
     ctx = ctx or context(spec.params["context"])
@@ -70,6 +71,6 @@ def run_trial(spec: TrialSpec, ctx: WorkerContext | None = None) -> dict[str, An
 
 
 def run(run_cfg: RunConfig, ctx: TrialContext, out_dir: Path, opts: RunOptions) -> dict[str, Any]:
-    from simgrasp.bench.protocol import execute
+    from simgrasp.bench.protocol import execute  # lazy: the protocol imports this module (and MuJoCo)
 
     return execute(run_cfg, specs(run_cfg, ctx), run_trial, out_dir, opts)

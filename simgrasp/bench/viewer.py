@@ -14,8 +14,10 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import mujoco
 import numpy as np
 
+from simgrasp.bench.replay import replay
 from simgrasp.errors import SimgraspError
 
 #: Viewer refreshes per second of simulated time (every step would make the replay GUI-bound).
@@ -31,8 +33,6 @@ def check_display() -> None:
 
 def _grasp_geoms(scn: Any, grasp: Any) -> None:
     """w_o and w_c as thin capsules between the jaws' positions, in the viewer's user scene."""
-    import mujoco
-
     scn.ngeom = 0
     if grasp is None:
         return
@@ -54,7 +54,7 @@ class Watch:
 
     def __init__(self, launch: Callable[[Any, Any], Any] | None = None, clock: Callable[[], float] = time.perf_counter,
                  sleep: Callable[[float], None] = time.sleep) -> None:
-        if launch is None:
+        if launch is None:  # lazy: the viewer loads GLFW, which needs a display
             import mujoco.viewer
 
             launch = mujoco.viewer.launch_passive
@@ -105,8 +105,6 @@ class Watch:
 
 def view(run_dir: Path, trial_id: str, launch: Callable[[Any, Any], Any] | None = None, wait: bool = True) -> Any:
     """Replay ``trial_id`` in the viewer; after the replay the window stays until closed. Returns the Replay."""
-    from simgrasp.bench.replay import replay
-
     w = Watch(launch)
     try:
         r = replay(run_dir, trial_id, on_plan=w.on_plan)

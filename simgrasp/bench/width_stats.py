@@ -27,7 +27,11 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from simgrasp.errors import SimgraspError
 from simgrasp.gripper import MAX_WIDTH
+from simgrasp.objects import library
+from simgrasp.objects.geometry import min_width_xy
+from simgrasp.objects.mjcf import object_vertices
 
 if TYPE_CHECKING:
     from simgrasp.bench.config import RunConfig
@@ -38,9 +42,6 @@ MIN_POINTS = 3
 
 def narrowest_widths(objects: Iterable) -> dict[str, float]:
     """Object name -> narrowest horizontal width (m) of its collision parts, from its spec."""
-    from simgrasp.objects.geometry import min_width_xy
-    from simgrasp.objects.mjcf import object_vertices
-
     return {o.name: float(min_width_xy(object_vertices(o))) for o in objects}
 
 
@@ -92,15 +93,11 @@ def run_width_correlation(records: list[dict], run: RunConfig, object_key: str =
     A set that cannot be loaded any more (a folder since removed) leaves the
     spec-based correlations None rather than failing the summary.
     """
-    from simgrasp.errors import SimgraspError
-
     widths = None
     name = run.objects
     if name:
         try:
-            from simgrasp.objects.library import load_object_set
-
-            widths = narrowest_widths(load_object_set(name))
+            widths = narrowest_widths(library.load_object_set(name))
         except (SimgraspError, OSError, ValueError):
             widths = None
     return width_correlation(records, widths, object_key)

@@ -8,17 +8,35 @@ results do not depend on ``--workers``.
 from __future__ import annotations
 
 import argparse
+import json
+import sys
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
+import simgrasp
+from simgrasp.bench import clutter, mu_sweep, single
+from simgrasp.bench.common import load_objects, safe_name
+from simgrasp.bench.config import RunConfig, TrialContext
+from simgrasp.bench.identity import folder_digest, run_identity
 from simgrasp.bench.mu_sweep import DEFAULT_MUS
+from simgrasp.bench.runfolder import TRIALS
+from simgrasp.commands.backendargs import add_backend_arguments, backend_of
+from simgrasp.commands.sensorargs import add_sensor_arguments, sensor_command, sensor_from_args
+from simgrasp.errors import SimgraspError
 from simgrasp.hand import DEFAULT_GRASP_FORCE, GRASP_FORCE_RANGE, MAX_WIDTH
-from simgrasp.limits import DEFAULT_EPISODE_TIMEOUT_S, DEFAULT_TRIAL_TIMEOUT_S
-from simgrasp.policies.base import DEFAULT_MU
-
-if TYPE_CHECKING:
-    from simgrasp.bench.config import RunConfig, TrialContext
+from simgrasp.limits import (
+    DEFAULT_EPISODE_TIMEOUT_S,
+    DEFAULT_TRIAL_TIMEOUT_S,
+    MAX_WORKERS,
+    check_count,
+    check_seed,
+    check_timeout,
+)
+from simgrasp.policies import registry
+from simgrasp.policies.base import DEFAULT_MU, check_mu, check_width_mode
+from simgrasp.runner import read_results
+from simgrasp.selection import DEFAULT_MAX_CANDIDATES, check_max_candidates
 
 # Imports inside the functions below are deliberate: `simgrasp --help` imports every command module,
 # so the simulator, torch and the protocols load only when the command runs.
@@ -62,14 +80,10 @@ def _common(p: argparse.ArgumentParser, trials_help: str | None) -> None:
     p.add_argument("--grasp-force", type=float, default=None,
                    help=f"gripper grasp force F_max in N, {GRASP_FORCE_HELP} (default {DEFAULT_GRASP_FORCE:g}, "
                         "the Franka Hand's usual)")
-    from simgrasp.commands.sensorargs import add_sensor_arguments
-
     add_sensor_arguments(p)
     if trials_help:
         p.add_argument("--trials", type=int, default=None, help=trials_help)
     p.add_argument("--workers", type=int, default=1, help="worker processes (results are the same for any number)")
-    from simgrasp.commands.backendargs import add_backend_arguments
-
     add_backend_arguments(p)
     p.add_argument("--out", default=None, help="run folder (default runs/<protocol>-<policy>-...)")
     p.add_argument("--trial-timeout", type=float, default=None, metavar="S",
@@ -88,8 +102,6 @@ def _common(p: argparse.ArgumentParser, trials_help: str | None) -> None:
 
 def add_plugin_arguments(p: argparse.ArgumentParser) -> None:
     """``--policy-arg`` and ``--max-candidates`` (bench protocols and ``simgrasp trial``)."""
-    from simgrasp.selection import DEFAULT_MAX_CANDIDATES
-
     p.add_argument("--policy-arg", action="append", default=None, metavar="KEY=VALUE",
                    help="a setting for a plug-in class's constructor, repeatable (e.g. model=net.pt); values "
                         "that look like numbers are passed as numbers; recorded in config.json")
@@ -138,8 +150,7 @@ def register(subparsers) -> None:
 
 def _grasp_force(value: float | None) -> float:
     """The run's grasp force (N): the default, or a value the Franka Hand can hold (one-line error otherwise)."""
-    from simgrasp import gripper
-    from simgrasp.errors import SimgraspError
+    from simgrasp import gripper  # lazy: MuJoCo
 
     if value is None:
         return gripper.DEFAULT_GRASP_FORCE
@@ -150,9 +161,6 @@ def _grasp_force(value: float | None) -> float:
 
 
 def _mus(text: str) -> list[float]:
-    from simgrasp.errors import SimgraspError
-    from simgrasp.policies.base import check_mu
-
     parts = [t for t in str(text).split(",") if t.strip()]
     if not parts:
         raise SimgraspError("--mu needs at least one value")
@@ -168,16 +176,6 @@ def build(args: argparse.Namespace) -> BenchRun:
     Everything here raises a one-line SimgraspError on bad input, before any
     process is started or any file written.
     """
-    import simgrasp
-    from simgrasp.bench import clutter, mu_sweep, single
-    from simgrasp.bench.common import load_objects, safe_name
-    from simgrasp.bench.config import RunConfig
-    from simgrasp.bench.identity import folder_digest, run_identity
-    from simgrasp.errors import SimgraspError
-    from simgrasp.limits import MAX_WORKERS, check_count, check_seed, check_timeout
-    from simgrasp.policies.base import check_width_mode
-    from simgrasp.policies.registry import resolve_policy
-
     proto = args.protocol
     # Cheap checks first, in the order of the command line; the checkpoint (seconds to load) last.
     check_seed(args.seed)
@@ -195,8 +193,6 @@ def build(args: argparse.Namespace) -> BenchRun:
         raise SimgraspError(f"--mu takes one value for {proto}, got {args.mu}")
     width = check_width_mode(args.width)
     force = _grasp_force(args.grasp_force)
-    from simgrasp.commands.sensorargs import sensor_command, sensor_from_args
-
     sensor = sensor_from_args(args)
     if args.objects_dir:
         d = Path(args.objects_dir)
@@ -213,12 +209,9 @@ def build(args: argparse.Namespace) -> BenchRun:
     names = sorted(o.name for o in objs)
     if proto == "clutter" and args.n_objects and args.n_objects > len(names):
         raise SimgraspError(f"--n-objects {args.n_objects} is more than the {len(names)} objects in {objects}")
-    from simgrasp.policies.registry import parse_policy_args
-    from simgrasp.selection import check_max_candidates
-
     max_candidates = check_max_candidates(args.max_candidates)
-    settings = parse_policy_args(args.policy_arg)
-    policy = resolve_policy(args.policy, args.checkpoint, settings)  # loads and checks a checkpoint's weights
+    settings = registry.parse_policy_args(args.policy_arg)
+    policy = registry.resolve_policy(args.policy, args.checkpoint, settings)  # loads and checks a checkpoint's weights
     identity = run_identity(policy, objs)
 
     run = RunConfig(protocol=proto, policy=policy, objects=objects, object_names=tuple(names),
@@ -270,11 +263,6 @@ def build(args: argparse.Namespace) -> BenchRun:
 
 def replay(args: argparse.Namespace) -> int:
     """``bench replay``: re-simulate, compare, optionally film / view; 3 when the outcome differs."""
-    import json
-    import sys
-
-    from simgrasp.errors import SimgraspError
-
     run_dir = Path(args.run_dir)
     outputs = [Path(p) for p in (args.video, args.gif) if p]
     if args.gif and Path(args.gif).suffix.lower() != ".gif":
@@ -318,16 +306,11 @@ def run(args: argparse.Namespace) -> int:
         return 0
     if args.protocol == "replay":
         return replay(args)
-    from simgrasp.bench import clutter, mu_sweep, single
     from simgrasp.bench.protocol import RunOptions
     from simgrasp.bench.report import headline, headline_tables, write_report
 
     if args.report_videos is not None and args.report_videos < 0:
-        from simgrasp.errors import SimgraspError
-
         raise SimgraspError(f"--report-videos must be 0 or more, got {args.report_videos}")
-    from simgrasp.commands.backendargs import backend_of
-
     backend, address = backend_of(args)
     b = build(args)
     out = b.out
@@ -353,11 +336,7 @@ def report_errors(summary: dict, out: Path) -> int:
 
     1 when every trial failed with an error (nothing was measured), else 0.
     """
-    import sys
-
-    from simgrasp.bench.runfolder import TRIALS
-    from simgrasp.bench.summary import trial_error
-    from simgrasp.runner import read_results
+    from simgrasp.bench.summary import trial_error  # lazy: MuJoCo (the object widths)
 
     e = summary.get("errors") or {}
     if not e.get("trials"):

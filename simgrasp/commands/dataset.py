@@ -14,9 +14,13 @@ gives the same dataset whatever the number of workers.
 from __future__ import annotations
 
 import argparse
+from dataclasses import replace
 
+from simgrasp.commands.backendargs import add_backend_arguments, backend_of
 from simgrasp.commands.bench import GRASP_FORCE_HELP, _grasp_force
+from simgrasp.errors import SimgraspError
 from simgrasp.hand import DEFAULT_GRASP_FORCE
+from simgrasp.limits import MAX_WORKERS, check_count, check_seed
 
 # Imports inside the functions below are deliberate: `simgrasp --help` imports every command module,
 # so the simulator, torch and the protocols load only when the command runs.
@@ -33,8 +37,6 @@ def register(subparsers) -> None:
     g.add_argument("--scenes", type=int, required=True, help="number of scenes")
     g.add_argument("--seed", type=int, default=0, help="run seed (default 0)")
     g.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
-    from simgrasp.commands.backendargs import add_backend_arguments
-
     add_backend_arguments(g)
     g.add_argument("--noise", dest="noise", action="store_true", default=True,
                    help="also write noisy stereo depth (default)")
@@ -62,17 +64,11 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from dataclasses import replace
-
-    from simgrasp.datagen.generate import GenerateConfig, generate
-    from simgrasp.errors import SimgraspError
-    from simgrasp.limits import MAX_WORKERS, check_count, check_seed
+    from simgrasp.datagen.generate import GenerateConfig, generate, group_objects
 
     check_seed(args.seed)  # before generate() writes its manifest
     check_count(args.scenes, "--scenes")
     check_count(args.workers, "--workers", MAX_WORKERS)
-    from simgrasp.commands.backendargs import backend_of
-
     backend, address = backend_of(args)
     cfg = GenerateConfig(seed=args.seed, noise=args.noise, objects=args.objects, sleep=args.sleep)
     if args.depth_noise is not None:
@@ -93,8 +89,6 @@ def run(args: argparse.Namespace) -> int:
     if args.grasp_force is not None:
         cfg = replace(cfg, verify=replace(cfg.verify, grasp_force=_grasp_force(args.grasp_force)))
     if cfg.objects != "procedural":
-        from simgrasp.datagen.generate import group_objects
-
         for group in (0, 1) if cfg.objects == "both" else (0,):
             group_objects(cfg, group)  # refuse household50 / a bad set / a missing pybullet before any work
     man = generate(args.out, args.scenes, cfg, workers=args.workers, progress=not args.no_progress,

@@ -4,6 +4,11 @@ from __future__ import annotations
 import argparse
 import json
 
+from simgrasp.errors import SimgraspError
+
+# Imports inside the functions below are deliberate: `simgrasp --help` imports every command module,
+# so torch (the networks) and the simulator (--sgt) load only when the command runs.
+
 
 def register(sub) -> None:
     p = sub.add_parser(
@@ -41,8 +46,6 @@ def run(args: argparse.Namespace) -> int:
     sgt = None
     if args.sgt:
         if args.fold == "all":
-            from simgrasp.errors import SimgraspError
-
             raise SimgraspError("--sgt scores a fold of the checkpoint's own simgrasp dataset, not --fold all")
         from simgrasp.datagen.sgt import sgt_checkpoint
 

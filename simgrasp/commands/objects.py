@@ -14,9 +14,20 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 
-# Plain constants only: importing the importer module pulls no heavy library.
-from simgrasp.objects.importer import DEFAULT_CPU_BUDGET, DEFAULT_FRICTION, DEFAULT_MAX_HULLS, DEFAULT_THRESHOLD
+from simgrasp.errors import SimgraspError
+from simgrasp.objects.geometry import bounds, min_width_xy
+
+# The importer and geometry modules load trimesh, scipy and CoACD only inside their functions.
+from simgrasp.objects.importer import (
+    DEFAULT_CPU_BUDGET,
+    DEFAULT_FRICTION,
+    DEFAULT_MAX_HULLS,
+    DEFAULT_THRESHOLD,
+    import_mesh,
+)
+from simgrasp.objects.material import Material
 
 # Imports inside the functions below are deliberate: `simgrasp --help` imports every command module,
 # so the simulator, torch and the protocols load only when the command runs.
@@ -80,7 +91,6 @@ def _load(args):
 
 def describe(obj) -> dict:
     """The summary ``objects list`` prints for one object."""
-    from simgrasp.objects.geometry import bounds, min_width_xy
     from simgrasp.objects.mjcf import object_vertices
 
     b = bounds(obj)
@@ -117,11 +127,8 @@ def run_list(args) -> int:
 
 
 def run_render(args) -> int:
-    from pathlib import Path
-
     import cv2
 
-    from simgrasp.errors import SimgraspError
     from simgrasp.objects.render import contact_sheet
 
     if args.tile < 64 or args.cols < 1:
@@ -137,9 +144,6 @@ def run_render(args) -> int:
 
 
 def _material(args):
-    from simgrasp.errors import SimgraspError
-    from simgrasp.objects.material import Material
-
     soft = args.stiffness is not None or args.yield_strain is not None
     if args.material is None:
         if soft:
@@ -157,8 +161,6 @@ def _material(args):
 
 
 def run_import(args) -> int:
-    from simgrasp.objects.importer import import_mesh
-
     def progress(msg: str) -> None:
         print(msg, file=sys.stderr, flush=True)
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 import argparse
 import shlex
 
+from simgrasp.errors import SimgraspError
 from simgrasp.limits import DEFAULT_TRAIN_CACHE_MB
 
 # Imports inside the functions below are deliberate: `simgrasp --help` imports every command module,
@@ -89,7 +90,6 @@ def _command_line(args: argparse.Namespace) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from simgrasp.errors import SimgraspError
     from simgrasp.nets.train import TrainConfig, train
 
     try:

@@ -10,10 +10,20 @@ import argparse
 import json
 import os
 import sys
+import time
 
+import numpy as np
+
+from simgrasp.bench.pictures import draw_grasp
 from simgrasp.commands.bench import GRASP_FORCE_HELP, MU_HELP, _grasp_force, add_plugin_arguments
+from simgrasp.commands.sensorargs import add_sensor_arguments, sensor_from_args
+from simgrasp.errors import SimgraspError
+from simgrasp.grasp.world import to_image
 from simgrasp.hand import DEFAULT_GRASP_FORCE
+from simgrasp.limits import check_seed
 from simgrasp.policies.base import DEFAULT_MU, check_mu
+from simgrasp.policies.registry import parse_policy_args
+from simgrasp.selection import check_max_candidates
 
 # Imports inside the functions below are deliberate: `simgrasp --help` imports every command module,
 # so the simulator, torch and the protocols load only when the command runs.
@@ -38,8 +48,6 @@ def register(subparsers) -> None:
     p.add_argument("--json", action="store_true", help="print the outcome as one JSON line")
     p.add_argument("--image", default=None, metavar="PNG", help="save the camera view with the grasp drawn")
     p.add_argument("--view", action="store_true", help="run the trial in MuJoCo's interactive viewer")
-    from simgrasp.commands.sensorargs import add_sensor_arguments
-
     add_sensor_arguments(p)
     p.set_defaults(func=run)
 
@@ -49,13 +57,6 @@ def _has_display() -> bool:
 
 
 def run(args: argparse.Namespace) -> int:
-    import numpy as np
-
-    from simgrasp.commands.sensorargs import sensor_from_args
-    from simgrasp.errors import SimgraspError
-    from simgrasp.limits import check_seed
-    from simgrasp.policies.registry import parse_policy_args
-    from simgrasp.selection import check_max_candidates
     from simgrasp.trial import make_policy
 
     check_seed(args.seed)
@@ -73,8 +74,6 @@ def run(args: argparse.Namespace) -> int:
 
     obj = find_object(args.object)
 
-    from simgrasp.bench.pictures import draw_grasp
-    from simgrasp.grasp.world import to_image
     from simgrasp.sensors import make_cell
     from simgrasp.simulation import CellConfig
     from simgrasp.trial import run_trial
@@ -82,8 +81,6 @@ def run(args: argparse.Namespace) -> int:
     cell = make_cell([obj], sensor, CellConfig(grasp_force=_grasp_force(args.grasp_force)))
     viewer = None
     if args.view:
-        import time
-
         import mujoco.viewer
 
         viewer = mujoco.viewer.launch_passive(cell.model, cell.data)

@@ -25,6 +25,7 @@ def write_curve_json(path: str | Path, rows: list[dict], meta: dict | None = Non
 
 def plot_curve(path: str | Path, rows: list[dict], title: str = "") -> Path:
     """Two panels: the loss parts (log scale) and the validation metrics, against presentations seen."""
+    # lazy: matplotlib costs ~0.5 s and only the plot needs it (the JSON curve does not)
     import matplotlib
 
     matplotlib.use("Agg")

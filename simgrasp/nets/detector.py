@@ -40,11 +40,27 @@ from simgrasp.nets.blocks import count_parameters, fold_batchnorm
 from simgrasp.nets.checkpoint import Checkpoint, load_checkpoint
 from simgrasp.nets.registry import ModelConfig, build_model
 from simgrasp.plugin import load_user_function
+from simgrasp.policies.suppress import suppress_map
 
 
 class GraspDetectorFn(Protocol):
     def __call__(self, rgb: np.ndarray | None, depth: np.ndarray | None, K: np.ndarray | None = None,
                  n: int = 1) -> list[Grasp]: ...
+
+
+def decode_maps(maps: dict[str, np.ndarray], width_scale: float, decode_kw: dict | None = None, n: int = 1,
+                b: int = 0) -> list[Grasp]:
+    """Up to ``n`` grasps (best first, network pixels) from item ``b`` of a batch of network maps.
+
+    The one route from a network's output to grasps: :meth:`Detector.grasps` (the benchmark and
+    users) and evaluation (:mod:`simgrasp.nets.evaluate`) both decode through it.  ``decode_kw``:
+    the checkpoint's decoding settings (keyword arguments of :func:`simgrasp.grasp.decode.decode`).
+    """
+    gs = decode(maps["q"][b], maps["cos"][b], maps["sin"][b], maps["width"][b], width_scale, n_grasps=n,
+                **(decode_kw or {}))
+    for g in gs:  # linear heads are not bounded; Grasp.quality is in [0, 1]
+        g.quality = min(max(g.quality, 0.0), 1.0)
+    return gs
 
 
 class Detector:
@@ -112,10 +128,7 @@ class Detector:
 
     def grasps(self, maps: dict[str, np.ndarray], prep: Preprocessed | None, n: int = 1, b: int = 0) -> list[Grasp]:
         """Decode item ``b`` of a batch of maps; in source pixels when ``prep`` is given, else network pixels."""
-        gs = decode(maps["q"][b], maps["cos"][b], maps["sin"][b], maps["width"][b], self.cfg.width_scale,
-                    n_grasps=n, **self.decode_kw)
-        for g in gs:  # linear heads are not bounded; Grasp.quality is in [0, 1]
-            g.quality = min(max(g.quality, 0.0), 1.0)
+        gs = decode_maps(maps, self.cfg.width_scale, self.decode_kw, n=n, b=b)
         return gs if prep is None else [prep.grasp_to_source(g) for g in gs]
 
     def __call__(self, rgb: np.ndarray | None, depth: np.ndarray | None, K: np.ndarray | None = None,
@@ -129,8 +142,6 @@ class Detector:
         prep = self.prepare(rgb, depth)
         maps = self.maps(prep.x)
         if suppress:
-            from simgrasp.policies.suppress import suppress_map
-
             scale = float(np.sqrt(abs(np.linalg.det(prep.affine[:2, :2]))))
             centres = prep.to_net(np.array([[x, y] for x, y, _ in suppress], float))
             regions = [(float(cx), float(cy), r * scale) for (cx, cy), (_, _, r) in zip(centres, suppress)]

@@ -14,6 +14,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 import torch
+from tqdm import tqdm
 
 from simgrasp.nets.detector import Detector
 from simgrasp.nets.registry import ModelConfig
@@ -68,8 +69,6 @@ def measure(detectors: dict[str, Detector], repeats: int = 50, warmup: int = 5, 
     times = {name: {"preprocess": [], "forward": [], "decode": [], "total": []} for name in detectors}
     it = range(repeats)
     if progress:
-        from tqdm import tqdm
-
         it = tqdm(it, desc="latency", unit="round", leave=False)
     for _ in it:
         for name, det in detectors.items():

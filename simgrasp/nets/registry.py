@@ -11,6 +11,9 @@ from torch import nn
 
 from simgrasp.data.preprocess import MODES as INPUT_CHANNELS  # channels of each input mode
 from simgrasp.errors import SimgraspError
+from simgrasp.nets.edinet import EDINet
+from simgrasp.nets.ggcnn import GGCNN
+from simgrasp.nets.grconvnet import GRConvNet
 
 MODELS = ("edinet", "ggcnn", "grconvnet")
 #: Base channel count of each architecture when the config leaves it open.
@@ -72,15 +75,9 @@ def build_model(config: ModelConfig | dict) -> nn.Module:
     kw = {"in_channels": cfg.in_channels, "heads": cfg.heads}
     try:
         if cfg.name == "edinet":
-            from simgrasp.nets.edinet import EDINet
-
             return EDINet(base=cfg.base, variant=cfg.variant, n_res=cfg.n_res or 1, **kw)
         if cfg.name == "ggcnn":
-            from simgrasp.nets.ggcnn import GGCNN
-
             return GGCNN(**kw)
-        from simgrasp.nets.grconvnet import GRConvNet
-
         return GRConvNet(base=cfg.base, n_res=cfg.n_res or 5, **kw)
     except ValueError as exc:  # bad variant / heads / sizes from a config
         raise SimgraspError(f"cannot build {cfg.name}: {exc}") from None

@@ -49,16 +49,23 @@ from pathlib import Path
 import numpy as np
 import torch
 from torch.utils.data import DataLoader
+from tqdm import tqdm
 
+import simgrasp
 from simgrasp.data import dataset_manifest, default_depth, open_dataset
+from simgrasp.data.cache import CachedReader
+from simgrasp.data.dataset import GraspDataset
+from simgrasp.data.preprocess import PreprocessConfig
 from simgrasp.data.splits import dataset_split
 from simgrasp.errors import SimgraspError
 from simgrasp.grasp.decode import DecodeSettings
 from simgrasp.limits import DEFAULT_TRAIN_CACHE_MB
 from simgrasp.nets.checkpoint import Checkpoint, load_checkpoint, save_checkpoint
+from simgrasp.nets.curve import plot_curve, write_curve_json
 from simgrasp.nets.evaluate import evaluate_net, label_jaw_length
 from simgrasp.nets.losses import MASKS, Q_LOSSES, grasp_loss
 from simgrasp.nets.registry import ModelConfig, build_model
+from simgrasp.nets.width_unit import WIDTH_UNITS, resolve_width_scale
 
 LOG_FIELDS = ["epoch", "samples_seen", "lr", "train_loss", "train_q", "train_cos", "train_sin", "train_width",
               "val_loss", "val_acc", "val_acc_width", "val_width_err", "best", "seconds", "cpu_seconds"]
@@ -119,8 +126,6 @@ class TrainConfig:
             self.lr_step = max(self.epochs // 2, 1)
         if self.select not in SELECT:
             raise SimgraspError(f"select must be one of {SELECT}, got {self.select!r}")
-        from simgrasp.nets.width_unit import WIDTH_UNITS
-
         if self.width_unit not in WIDTH_UNITS:
             raise SimgraspError(f"width_unit must be one of {WIDTH_UNITS}, got {self.width_unit!r}")
         if self.q_loss not in Q_LOSSES:
@@ -149,8 +154,6 @@ class TrainConfig:
 
 
 def _git_commit() -> str | None:
-    import simgrasp
-
     try:
         r = subprocess.run(["git", "-C", str(simgrasp.ROOT), "rev-parse", "--short", "HEAD"], capture_output=True,
                            text=True, timeout=5)
@@ -199,8 +202,6 @@ def train(cfg: TrainConfig, resume: bool | None = None, progress: bool = True,
     picks up where it stopped; True requires a run to continue; False refuses
     a folder that holds one.
     """
-    from simgrasp.data.dataset import GraspDataset
-    from simgrasp.data.preprocess import PreprocessConfig
     if cfg.threads:
         torch.set_num_threads(int(cfg.threads))
     if cfg.depth is None:
@@ -219,8 +220,6 @@ def train(cfg: TrainConfig, resume: bool | None = None, progress: bool = True,
     model_cfg = ModelConfig(name=cfg.model, input_mode=cfg.input_mode, variant=cfg.variant, heads=cfg.heads)
     reader = open_dataset(cfg.data, cfg.depth, cfg.object_map)
     if cfg.cache_mb > 0 and cfg.workers == 0:  # (a loader worker process would fill its own copy)
-        from simgrasp.data.cache import CachedReader
-
         reader = CachedReader(reader, cfg.cache_mb * 2**20)
     folds = dataset_split(reader, cfg.split, cfg.fractions, cfg.seed)
     pre_kw = {"mode": cfg.input_mode, "output_size": cfg.size}
@@ -230,8 +229,6 @@ def train(cfg: TrainConfig, resume: bool | None = None, progress: bool = True,
     if ck is not None:  # the unit the run began with, whatever the code's default is now
         width_scale, width_rec = float(ck.pre.width_scale), dict(ck.target.get("width_unit_record", {}))
     else:
-        from simgrasp.nets.width_unit import resolve_width_scale
-
         width_scale, width_rec = resolve_width_scale(cfg.width_unit, cfg.width_scale, reader, pre_kw)
     pre = PreprocessConfig(**pre_kw, width_scale=width_scale)
     train_ds = GraspDataset(reader, folds["train"], pre, augment=cfg.augment, seed=cfg.seed)
@@ -303,8 +300,6 @@ def train(cfg: TrainConfig, resume: bool | None = None, progress: bool = True,
 
     bar = None
     if progress:
-        from tqdm import tqdm
-
         bar = tqdm(total=epochs * len(range(0, len(train_ds), cfg.batch_size)), initial=start *
                    len(range(0, len(train_ds), cfg.batch_size)), unit="batch", desc=f"train {cfg.model}", dynamic_ncols=True)
     try:
@@ -374,8 +369,6 @@ def train(cfg: TrainConfig, resume: bool | None = None, progress: bool = True,
 
 
 def _write_curve(out: Path, log: list[dict], cfg: TrainConfig, command: str) -> None:
-    from simgrasp.nets.curve import plot_curve, write_curve_json
-
     write_curve_json(out / "curve.json", log, {"command": command, "select": cfg.select, "model": cfg.model,
                                                "input_mode": cfg.input_mode})
     plot_curve(out / "curve.png", log, title=f"{cfg.model} {cfg.input_mode}: {Path(cfg.out).name}")

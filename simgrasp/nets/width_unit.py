@@ -24,7 +24,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from simgrasp.data.preprocess import PreprocessConfig
 from simgrasp.errors import SimgraspError
+from simgrasp.grasp.rect import rects_to_params
 from simgrasp.gripper import MAX_WIDTH
 
 WIDTH_UNITS = ("auto", "max_opening", "half_size")
@@ -39,8 +41,6 @@ def max_opening_scale(reader, pre, n: int = REF_SAMPLES) -> dict | None:
 
     ``pre`` is the :class:`~simgrasp.data.preprocess.PreprocessConfig` (crop and output size).
     """
-    from simgrasp.grasp.rect import rects_to_params
-
     depths, fxs = [], []
     for i in np.linspace(0, len(reader) - 1, min(n, len(reader))).round().astype(int):
         s = reader.load(int(i))
@@ -64,8 +64,6 @@ def max_opening_scale(reader, pre, n: int = REF_SAMPLES) -> dict | None:
 
 def resolve_width_scale(unit: str, explicit: float | None, reader, pre_kw: dict) -> tuple[float | None, dict]:
     """(width_scale for PreprocessConfig -- None is its old default -- , a record of how it was chosen)."""
-    from simgrasp.data.preprocess import PreprocessConfig
-
     if unit not in WIDTH_UNITS:
         raise SimgraspError(f"width unit must be one of {WIDTH_UNITS}, got {unit!r}")
     if explicit is not None:

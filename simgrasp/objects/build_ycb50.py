@@ -44,15 +44,24 @@ import argparse
 import json
 import shutil
 import sys
+from dataclasses import replace
 from pathlib import Path
 
+import mujoco
 import numpy as np
+from scipy.spatial import ConvexHull, QhullError
 
+import simgrasp
 from simgrasp.errors import SimgraspError
 from simgrasp.hand import DEFAULT_GRASP_FORCE
 from simgrasp.objects import store
+from simgrasp.objects.geometry import bounds, min_width_xy, quat_to_mat, recentre, transform_object
+from simgrasp.objects.importer import cache_dir, import_mesh
+from simgrasp.objects.mjcf import add_object, object_vertices, part_vertices, physics_spec
+from simgrasp.objects.placement import _centre_of_mass, stable_orientations
 from simgrasp.objects.ycb50 import CATALOGUE, FRICTION, FRICTION_SOURCE, SET_NAME, asset_dir, material_for
 from simgrasp.objects.ycb_source import find_scans, read_masses
+from simgrasp.policies.oracle import grasps_from_parts
 
 N_OBJECTS = 50
 #: Rule 5's physics screen (written by experiments/ycb50/screen.py).
@@ -75,8 +84,6 @@ def tip_angle(points: np.ndarray, com: np.ndarray, tol: float = 1e-3) -> float:
     polygon's nearest edge / height of the centre of mass).  0 if the
     projection is outside or the support is a point or a line.
     """
-    from scipy.spatial import ConvexHull, QhullError
-
     z0 = points[:, 2].min()
     foot = points[points[:, 2] < z0 + tol][:, :2]
     try:
@@ -94,11 +101,6 @@ def tip_angle(points: np.ndarray, com: np.ndarray, tol: float = 1e-3) -> float:
 
 def settles(obj) -> float:
     """Tilt (degrees) of ``obj``'s z axis after a 3 mm drop onto a plane and SETTLE_TIME s of physics."""
-    import mujoco
-
-    from simgrasp.objects.geometry import bounds
-    from simgrasp.objects.mjcf import add_object, physics_spec
-
     spec = physics_spec()  # the workcell's integrator, cones and timestep
     floor = spec.worldbody.add_geom()
     floor.type = mujoco.mjtGeom.mjGEOM_PLANE
@@ -112,10 +114,6 @@ def settles(obj) -> float:
 
 def resting_poses(obj):
     """[(probability, rotation, narrowest horizontal width, extents, tip angle)] of ``obj``'s resting poses."""
-    from simgrasp.objects.geometry import min_width_xy, quat_to_mat
-    from simgrasp.objects.mjcf import object_vertices
-    from simgrasp.objects.placement import _centre_of_mass, stable_orientations
-
     quats, probs = stable_orientations(obj)
     v = object_vertices(obj)
     com = _centre_of_mass(obj)
@@ -130,10 +128,6 @@ def resting_poses(obj):
 def hand_width(obj, R: np.ndarray) -> float | None:
     """Smallest opening (m) of a top-down Franka Hand grasp of ``obj`` rotated by ``R`` onto a table, by the
     geometric oracle's hand test (object width plus its clearance); None if the hand admits no grasp there."""
-    from simgrasp.objects.mjcf import part_vertices
-    from simgrasp.objects.placement import _centre_of_mass
-    from simgrasp.policies.oracle import grasps_from_parts
-
     parts = [part_vertices(p) @ R.T for p in obj.parts]
     z0 = min(float(v[:, 2].min()) for v in parts)
     found = grasps_from_parts(parts, z0, R @ _centre_of_mass(obj))
@@ -144,8 +138,6 @@ def hand_width(obj, R: np.ndarray) -> float | None:
 
 def judge(obj, ycb_id: str = "") -> tuple[str | None, tuple | None]:
     """(reason it is left out or None, the chosen pose): the most probable stable pose the hand can grasp."""
-    from simgrasp.objects.geometry import recentre, transform_object
-
     if ycb_id in ARTICULATED:
         return f"articulated ({ARTICULATED[ycb_id]}): not one rigid or deformable body", None
     poses = resting_poses(obj)
@@ -204,9 +196,6 @@ def _balance(chosen: dict[str, str]) -> list[str]:
 
 
 def build_one(ycb_id: str, obj_path: Path, mass: float, staging: Path, progress=None):
-    from simgrasp.objects.geometry import recentre, transform_object
-    from simgrasp.objects.importer import import_mesh
-
     e = CATALOGUE[ycb_id]
     r = import_mesh(obj_path, ycb_id, mass=mass, friction=FRICTION[e.surface], material=material_for(e, (1, 1, 1)),
                     category=e.category, out=staging / "raw", progress=progress,
@@ -218,8 +207,6 @@ def build_one(ycb_id: str, obj_path: Path, mass: float, staging: Path, progress=
     if why is None:
         p, R, width, ext, tip = pose
         obj = recentre(transform_object(obj, R))
-        from dataclasses import replace
-
         obj = replace(obj, material=material_for(e, ext))
         obj.meta.update(rest_pose={"probability": round(p, 3), "tip_angle_deg": round(tip, 1),
                                    "rotation": np.round(R, 6).tolist(),
@@ -231,8 +218,6 @@ def build_one(ycb_id: str, obj_path: Path, mass: float, staging: Path, progress=
 
 def write_readme(out: Path, objs, left_out: dict[str, str], src) -> None:
     """README.md (rule, table, left out, sources) and ATTRIBUTION.md of the set folder."""
-    from simgrasp.objects.geometry import bounds
-
     rows = []
     for o in sorted(objs, key=lambda o: o.name):
         b = bounds(o)
@@ -242,8 +227,6 @@ def write_readme(out: Path, objs, left_out: dict[str, str], src) -> None:
         rows.append(f"| {o.name} | {o.category} | {size} | {o.meta['rest_pose']['grasp_opening_m'] * 1000:.0f} | "
                     f"{o.mass * 1000:.1f} | {o.friction:.2f} ({o.meta['surface']}) | {mat} | {len(o.parts)} |")
     cats = {c: sum(o.category == c for o in objs) for c in sorted({o.category for o in objs})}
-    import simgrasp
-
     default = Path(simgrasp.ROOT.parent / "shared" / "ycb").resolve()
     src_label = "../shared/ycb" if Path(src).resolve() == default else Path(src).name
     deform = sorted({(o.material.name, o.material.source) for o in objs if o.material.deformable})
@@ -331,8 +314,6 @@ into a stable resting pose and re-centred.  Made by simgrasp/objects/build_ycb50
 
 
 def main(argv: list[str] | None = None) -> int:
-    import simgrasp
-
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--src", default=str(simgrasp.ROOT.parent / "shared" / "ycb"), help="folder of YCB scans")
     ap.add_argument("--out", default=str(asset_dir()), help="object-set folder to write")
@@ -348,8 +329,6 @@ def main(argv: list[str] | None = None) -> int:
         raise SystemExit(f"build_ycb50: error: no YCB scans (NNN_name/textured.obj or NNN_name/google_16k/"
                          f"textured.obj) under {args.src}")
     masses = read_masses(args.src)
-    from simgrasp.objects.importer import cache_dir
-
     staging = cache_dir() / "ycb50-staging"
     staging.mkdir(parents=True, exist_ok=True)
     left_out: dict[str, str] = {}

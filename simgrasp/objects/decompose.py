@@ -7,6 +7,7 @@ decomposition is reproducible.
 """
 from __future__ import annotations
 
+import multiprocessing as mp
 import os
 import signal
 import time
@@ -26,7 +27,7 @@ PROGRESS_EVERY = 5.0
 
 
 def _run_coacd(vertices: np.ndarray, faces: np.ndarray, kwargs: dict) -> list[np.ndarray]:
-    import coacd
+    import coacd  # lazy: optional (the importer's CoACD step only), and it runs in a child process
 
     coacd.set_log_level("error")
     return [np.asarray(v, float) for v, _ in coacd.run_coacd(coacd.Mesh(vertices, faces), **kwargs)]
@@ -34,7 +35,7 @@ def _run_coacd(vertices: np.ndarray, faces: np.ndarray, kwargs: dict) -> list[np
 
 def _child(conn, vertices, faces, kwargs, cpu_limit) -> None:  # pragma: no cover - runs in a subprocess
     if cpu_limit is not None:
-        try:  # backstop: the kernel stops the child if the parent's watch misses it
+        try:  # backstop: the kernel stops the child if the parent's watch misses it (resource: Unix only)
             import resource
 
             hard = int(np.ceil(cpu_limit)) + 2
@@ -66,8 +67,6 @@ def _run_coacd_limited(vertices: np.ndarray, faces: np.ndarray, kwargs: dict, bu
     idle one finishes (where CPU time cannot be read, wall time is used).
     ``progress(cpu_seconds)`` is called about every :data:`PROGRESS_EVERY` s.
     """
-    import multiprocessing as mp
-
     ctx = mp.get_context("spawn")
     recv, send = ctx.Pipe(duplex=False)
     proc = ctx.Process(target=_child, args=(send, vertices, faces, kwargs, budget), daemon=True)
@@ -113,7 +112,7 @@ def coacd_parts(mesh, threshold: float = 0.05, max_convex_hull: int = -1, prepro
     a CPU-time budget, CoACD runs in a child process and TimeoutError is raised
     when it overruns; ``progress(cpu_seconds)`` reports on it while it runs.
     """
-    from scipy.spatial import ConvexHull
+    from scipy.spatial import ConvexHull  # lazy: ~0.3 s; the importer (loaded by `simgrasp --help`) imports this module
 
     kwargs = dict(threshold=threshold, max_convex_hull=max_convex_hull, preprocess_mode=preprocess,
                   max_ch_vertex=MAX_HULL_VERTICES, **COACD_PARAMS)

@@ -11,6 +11,9 @@ generator and the importer.  Everything is in metres, object frame, z up.
   shapes (cups, bowls, handles, a banana) for CoACD.
 * :func:`recentre` moves an object so its collision bounding box is centred
   on the origin, the convention of the cell's primitives.
+
+scipy, trimesh and :mod:`~simgrasp.objects.mjcf` (MuJoCo) are imported in the functions that use them:
+the importer imports this module and is loaded by ``simgrasp --help``, and together they cost about a second.
 """
 from __future__ import annotations
 
@@ -67,7 +70,7 @@ def revolve_parts(
 
 def hull_part(points: np.ndarray, rgba: RGBA | None = None) -> Part:
     """One convex mesh part: the hull vertices of ``points``."""
-    from scipy.spatial import ConvexHull
+    from scipy.spatial import ConvexHull  # lazy: module doc
 
     pts = np.asarray(points, float)
     return Part("mesh", vertices=pts[ConvexHull(pts).vertices], rgba=rgba)
@@ -75,7 +78,7 @@ def hull_part(points: np.ndarray, rgba: RGBA | None = None) -> Part:
 
 def ellipsoid_points(radii: Sequence[float], centre: Sequence[float] = (0, 0, 0), subdiv: int = 2) -> np.ndarray:
     """Vertices of an icosphere scaled to an ellipsoid (162 points at subdiv 2)."""
-    import trimesh
+    import trimesh  # lazy: module doc
 
     v = trimesh.creation.icosphere(subdivisions=subdiv).vertices
     return v * np.asarray(radii, float) + np.asarray(centre, float)
@@ -107,7 +110,7 @@ def rounded_rect(lx: float, ly: float, r: float, n: int = 6) -> np.ndarray:
 
 def revolve_shell(profile: Sequence[Sequence[float]], sections: int = 32):
     """Watertight trimesh of a closed (r, z) polygon revolved about z (a cup, a bowl, a ring)."""
-    import trimesh
+    import trimesh  # lazy: module doc
 
     p = np.asarray(profile, float)
     if not np.allclose(p[0], p[-1]):
@@ -124,7 +127,7 @@ def tube(path: np.ndarray, radii: np.ndarray | float, n: int = 16):
     ``radii`` per path point (or one value).  The section frame is parallel
     transported along the path so the tube does not twist.
     """
-    import trimesh
+    import trimesh  # lazy: module doc
 
     path = np.asarray(path, float)
     m = len(path)
@@ -170,14 +173,14 @@ def rotation(axis: str, angle: float) -> np.ndarray:
 
 def mat_to_quat(R: np.ndarray) -> tuple[float, float, float, float]:
     """Rotation matrix -> unit quaternion (w, x, y, z)."""
-    from scipy.spatial.transform import Rotation
+    from scipy.spatial.transform import Rotation  # lazy: module doc
 
     x, y, z, w = Rotation.from_matrix(np.asarray(R, float)).as_quat()
     return (float(w), float(x), float(y), float(z))
 
 
 def quat_to_mat(q: Sequence[float]) -> np.ndarray:
-    from scipy.spatial.transform import Rotation
+    from scipy.spatial.transform import Rotation  # lazy: module doc
 
     w, x, y, z = q
     return Rotation.from_quat([x, y, z, w]).as_matrix()
@@ -205,7 +208,7 @@ def transform_object(obj: ObjectSpec, R: np.ndarray, t: Sequence[float] = (0.0, 
 
 def bounds(obj: ObjectSpec) -> np.ndarray:
     """(2, 3) axis-aligned bounds of the collision parts in the object frame."""
-    from simgrasp.objects.mjcf import object_vertices
+    from simgrasp.objects.mjcf import object_vertices  # lazy: module doc
 
     v = object_vertices(obj)
     return np.stack([v.min(axis=0), v.max(axis=0)])
@@ -219,7 +222,7 @@ def recentre(obj: ObjectSpec) -> ObjectSpec:
 
 def min_width_xy(points: np.ndarray) -> float:
     """Narrowest width of the points' footprint over all horizontal directions (rotating calipers)."""
-    from scipy.spatial import ConvexHull
+    from scipy.spatial import ConvexHull  # lazy: module doc
 
     xy = np.asarray(points, float)[:, :2]
     hull = xy[ConvexHull(xy).vertices]

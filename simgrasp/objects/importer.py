@@ -37,6 +37,9 @@ assumed.
 
 The object frame keeps the file's z axis as "up"; the collision bounding box
 is centred on the origin.
+
+trimesh, scipy, cv2 and fast_simplification are imported in the functions that use them: every
+``simgrasp`` command loads this module at start-up (``--help`` included), and they cost about a second.
 """
 from __future__ import annotations
 
@@ -52,10 +55,14 @@ from pathlib import Path
 
 import numpy as np
 
+import simgrasp
 from simgrasp.errors import SimgraspError
 from simgrasp.objects import store
+from simgrasp.objects.decompose import coacd_parts
+from simgrasp.objects.geometry import hull_part, recentre
 from simgrasp.objects.material import RIGID_MATERIAL, Material
 from simgrasp.objects.spec import ObjectSpec, Part
+from simgrasp.objects.ycb_source import scan_id_of
 
 # trimesh, CoACD, fast_simplification and cv2 are imported inside the functions that use them:
 # `simgrasp --help` imports this module for the defaults of `simgrasp objects import`.
@@ -113,8 +120,6 @@ def cache_dir() -> Path:
 
 def default_out_dir() -> Path:
     """Default object-set folder for imports (gitignored ``data/objects`` in the checkout)."""
-    import simgrasp
-
     return simgrasp.ROOT / "data" / "objects"
 
 
@@ -190,7 +195,7 @@ def _read_bytes(path: Path) -> bytes:
 
 def _read(path: Path, data: bytes | None = None, side: dict[str, bytes] | None = None):
     """(trimesh, file bytes): the mesh as stored, visuals included; SimgraspError if it is not a mesh."""
-    import trimesh
+    import trimesh  # lazy: module doc
 
     data = _read_bytes(path) if data is None else data
     fmt = FORMATS[path.suffix.lower()]
@@ -212,7 +217,7 @@ def merge_by_position(mesh):
     Scans duplicate a vertex wherever its texture coordinates or normals
     jump (texture seams); for geometry those copies are one vertex.
     """
-    import trimesh
+    import trimesh  # lazy: module doc
 
     plain = trimesh.Trimesh(np.asarray(mesh.vertices, float), np.asarray(mesh.faces, np.int64), process=False)
     plain.merge_vertices(merge_tex=True, merge_norm=True)
@@ -268,7 +273,7 @@ def repair(mesh, path: Path | str = "mesh") -> dict:
     more than two faces share (a scan's few non-manifold fins), closes the
     holes that leaves, and makes the winding consistent and outward.
     """
-    import trimesh
+    import trimesh  # lazy: module doc
 
     if not np.all(np.isfinite(mesh.vertices)):
         raise SimgraspError(f"{path}: vertices contain NaN or infinite coordinates")
@@ -302,7 +307,7 @@ def repair(mesh, path: Path | str = "mesh") -> dict:
 
 def decimate(mesh, max_faces: int):
     """Quadric-error decimation to at most ``max_faces`` faces (the mesh itself if already small)."""
-    import fast_simplification
+    import fast_simplification  # lazy: module doc
     import trimesh
 
     if len(mesh.faces) <= max_faces:
@@ -328,7 +333,7 @@ def transfer_uv(textured, vis) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     by faces of different charts are duplicated, as in the scan.
     Returns (vertices (V, 3), faces (F, 3), uv (V, 2)).
     """
-    import trimesh
+    import trimesh  # lazy: module doc
     from scipy.spatial import cKDTree
 
     tv = np.asarray(textured.vertices, float)
@@ -381,7 +386,7 @@ def _closest_on_triangles(p: np.ndarray, tri: np.ndarray) -> tuple[np.ndarray, n
 
 def _texture_bytes(mesh, size: int = TEXTURE_SIZE) -> bytes | None:
     """The mesh's texture image downscaled to ``size`` px (largest side), as JPEG bytes; None if untextured."""
-    import cv2
+    import cv2  # lazy: module doc
 
     visual = getattr(mesh, "visual", None)
     if visual is None or getattr(visual, "kind", None) != "texture" or getattr(visual, "uv", None) is None:
@@ -430,9 +435,6 @@ def _main_colour(mesh) -> tuple[float, float, float, float] | None:
 
 
 def _decompose(mesh, threshold: float, max_hulls: int, budget: float, progress: Progress | None) -> list[Part]:
-    from simgrasp.objects.decompose import coacd_parts
-    from simgrasp.objects.geometry import hull_part
-
     if mesh.is_watertight and mesh.volume > 0.99 * mesh.convex_hull.volume:
         return [hull_part(mesh.vertices)]  # already convex: CoACD would return the same hull
     # CoACD's voxel remeshing (50 voxels across) is slow (minutes for a mug) and erases
@@ -505,8 +507,6 @@ def _geometry(path: Path, data: bytes, side: dict, name: str, scale: float, thre
                 if not hull_fallback:
                     raise
                 # Last resort, stated in the card: the convex hull (it fills cavities, e.g. under a brick).
-                from simgrasp.objects.geometry import hull_part
-
                 stage(f"{exc} again: using the convex hull")
                 fallback = "convex hull"
                 parts = [hull_part(np.asarray(geom.vertices))]
@@ -515,7 +515,7 @@ def _geometry(path: Path, data: bytes, side: dict, name: str, scale: float, thre
                             f"larger --threshold, fewer --max-hulls or a larger --cpu-budget") from None
     except (ValueError, RuntimeError) as exc:
         raise SimgraspError(f"object {name!r} ({path}): convex decomposition failed: {exc}") from None
-    from scipy.spatial import ConvexHull
+    from scipy.spatial import ConvexHull  # lazy: module doc
 
     stage("visual mesh and texture")
     hull_vol = sum(ConvexHull(p.vertices).volume for p in parts)
@@ -612,8 +612,6 @@ def import_mesh(
         _save_cache(cache, g)
     parts = [Part("mesh", vertices=v) for v in g["parts"]]
 
-    from simgrasp.objects.geometry import recentre
-
     defaulted: dict = {}
     if mass is None:
         if density is None:
@@ -630,8 +628,6 @@ def import_mesh(
             "scale": float(scale), "coacd_threshold": float(threshold), "max_hulls": int(max_hulls),
             "volume_m3": g["volume"], "faces_in": g["n_in"], "repair": g["repair"],
             "textured": g["texture"] is not None, "defaulted": defaulted}
-    from simgrasp.objects.ycb_source import scan_id_of
-
     ycb = scan_id_of(path)
     if ycb is not None:  # a YCB scan: its objects are test-only (library.require_trainable refuses it)
         card.update(derived_from=f"ycb:{ycb}", source_folder=ycb)

@@ -30,14 +30,19 @@ material's lumped squeeze stiffness ``k`` across the object's narrowest
 horizontal width W, ``E = k W / (D H)`` for a block W x D x H, and its
 damping gives the squeeze mode the material's damping ratio.  Names: flex
 ``name/flex``, node bodies ``name/flex_i_j_k``.
+
+scipy, trimesh and cv2 are imported in the functions that use them (mesh volumes, flex surfaces,
+textures): every scene the cell builds imports this module, and a rigid scene of primitives needs none.
 """
 from __future__ import annotations
 
+import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 
 import mujoco
 import numpy as np
 
+from simgrasp import ASSETS
 from simgrasp.objects.spec import ObjectSpec, Part
 
 #: Geom groups, MuJoCo Menagerie convention: 2 = visual, 3 = collision (hidden when a visual exists).
@@ -91,7 +96,7 @@ def part_volume(part: Part) -> float:
         return np.pi * s[0] ** 2 * 2.0 * s[1] + 4.0 / 3.0 * np.pi * s[0] ** 3
     if part.kind == "sphere":
         return 4.0 / 3.0 * np.pi * s[0] ** 3
-    from scipy.spatial import ConvexHull
+    from scipy.spatial import ConvexHull  # lazy: module doc
 
     return float(ConvexHull(np.asarray(part.vertices, float)).volume)
 
@@ -172,10 +177,6 @@ def physics_spec() -> mujoco.MjSpec:
     For side scenes (settling tests of an object set) that must integrate as the cell does:
     the options are read from the one file that states them, not restated.
     """
-    import xml.etree.ElementTree as ET
-
-    from simgrasp import ASSETS
-
     option = ET.parse(ASSETS / "workcell.xml").getroot().find("option")
     if option is None:
         raise ValueError(f"{ASSETS / 'workcell.xml'} has no <option> element")
@@ -221,7 +222,7 @@ def _bisect_to(vertices: np.ndarray, faces: np.ndarray, max_edge: float) -> tupl
 
 def _shrunk_hull(points: np.ndarray, offset: float):
     """The convex hull of ``points`` with each face moved ``offset`` inwards (a trimesh)."""
-    import trimesh
+    import trimesh  # lazy: module doc
     from scipy.spatial import ConvexHull, HalfspaceIntersection
 
     hull = ConvexHull(points)
@@ -238,7 +239,7 @@ def _even_hull(hull, spacing: float) -> tuple[np.ndarray, np.ndarray]:
     every face seeded interior points at least 0.7 ``spacing`` from any other
     (a fixed-seed dart throw), and each face is triangulated in its own plane.
     """
-    from scipy.spatial import Delaunay
+    from scipy.spatial import Delaunay  # lazy: module doc
 
     rng = np.random.default_rng(0)
     verts = [np.asarray(v, float) for v in hull.vertices]
@@ -301,7 +302,7 @@ def flex_surface(obj: ObjectSpec) -> tuple[np.ndarray, np.ndarray]:
 
 def _visual_flex_surface(obj: ObjectSpec) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The visual mesh refined for a flex: vertices on the visual surface, triangles, vertex normals."""
-    import trimesh
+    import trimesh  # lazy: module doc
 
     mesh = trimesh.Trimesh(np.asarray(obj.visual_vertices, float), np.asarray(obj.visual_faces, int), process=True)
     normals = dict(zip(map(tuple, np.round(mesh.vertices, 9)), mesh.vertex_normals))
@@ -343,7 +344,7 @@ def flex_texcoords(obj: ObjectSpec) -> tuple[np.ndarray, np.ndarray] | None:
     """
     if obj.texture is None or obj.visual_uv is None or obj.visual_vertices is None or obj.visual_faces is None:
         return None
-    from scipy.spatial import cKDTree
+    from scipy.spatial import cKDTree  # lazy: module doc
 
     verts, faces, _ = _visual_flex_surface(obj)
 
@@ -551,7 +552,7 @@ def _decode_texture(data: bytes) -> tuple[int, int, bytes]:
     key = hash(data)
     hit = _TEXTURES.get(key)
     if hit is None:
-        import cv2
+        import cv2  # lazy: module doc
 
         img = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_COLOR)
         if img is None:

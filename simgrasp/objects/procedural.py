@@ -34,7 +34,7 @@ import colorsys
 import numpy as np
 
 from simgrasp.objects import geometry as G
-from simgrasp.objects.mjcf import part_volume
+from simgrasp.objects.mjcf import object_vertices, part_vertices, part_volume
 from simgrasp.objects.spec import ObjectSpec, Part
 
 FAMILIES = ("hull", "union", "revolved", "extrusion", "tray", "plate", "stick", "cup", "bowl", "bottle", "handle")
@@ -88,8 +88,6 @@ def _primitive(rng, centre) -> Part:
 
 
 def _union(rng) -> list[Part]:
-    from simgrasp.objects.mjcf import part_vertices
-
     parts = [_primitive(rng, (0.0, 0.0, 0.0))]
     for _ in range(int(rng.integers(1, 4))):
         base = parts[int(rng.integers(len(parts)))]
@@ -264,8 +262,6 @@ def make(seed: int, index: int) -> ObjectSpec:
     obj = ObjectSpec(name=f"{PREFIX}{seed}_{index:05d}", parts=parts, mass=1.0, rgba=colour,
                      category=f"procedural:{family}")
     obj = G.recentre(obj)
-    from simgrasp.objects.mjcf import object_vertices
-
     v = object_vertices(obj)
     # Scaled to the drawn width exactly (the sized families only correct their polygon
     # resolution), unless that makes it longer than MAX_EXTENT.

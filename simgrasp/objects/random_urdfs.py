@@ -26,6 +26,7 @@ import numpy as np
 from simgrasp.errors import SimgraspError
 from simgrasp.objects import geometry as G
 from simgrasp.objects import procedural as P
+from simgrasp.objects.mjcf import object_vertices, part_volume
 from simgrasp.objects.spec import ObjectSpec, Part
 
 PREFIX = "rurdf_"
@@ -38,7 +39,7 @@ INSTALL_HINT = 'the random_urdfs object source needs pybullet: pip install "simg
 
 def data_dir() -> Path:
     """``pybullet_data/random_urdfs`` of the installed pybullet; SimgraspError if absent."""
-    try:
+    try:  # lazy: optional (simgrasp[train-objects])
         import pybullet_data
     except ImportError:
         raise SimgraspError(INSTALL_HINT) from None
@@ -103,8 +104,6 @@ def make(seed: int, index: int) -> ObjectSpec:
     obj = ObjectSpec(name=f"{PREFIX}{seed}_{index:05d}", parts=parts, mass=1.0, rgba=tuple(float(c) for c in rgba),
                      category="random_urdfs")
     obj = G.recentre(obj)
-    from simgrasp.objects.mjcf import object_vertices, part_volume
-
     vert = object_vertices(obj)
     target = float(rng.uniform(*WIDTH_RANGE))
     s = min(target / G.min_width_xy(vert), P.MAX_EXTENT / float(np.ptp(vert, axis=0).max()))

@@ -9,8 +9,12 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+import cv2
+import mujoco
 import numpy as np
 
+from simgrasp.objects.geometry import bounds
+from simgrasp.objects.mjcf import COLLISION_GROUP, add_object
 from simgrasp.objects.spec import ObjectSpec
 
 SPACING = 2.0  # m between objects: neighbours stay out of view
@@ -26,12 +30,6 @@ def material_label(obj) -> str:
 
 def contact_sheet(objects: Sequence[ObjectSpec], tile: int = 200, cols: int = 10) -> np.ndarray:
     """RGB image (H, W, 3) uint8: one labelled tile per object, ``cols`` per row."""
-    import cv2
-    import mujoco
-
-    from simgrasp.objects.geometry import bounds
-    from simgrasp.objects.mjcf import add_object
-
     spec = mujoco.MjSpec()
     spec.visual.global_.offwidth = tile
     spec.visual.global_.offheight = tile
@@ -65,8 +63,6 @@ def contact_sheet(objects: Sequence[ObjectSpec], tile: int = 200, cols: int = 10
     cam.type = mujoco.mjtCamera.mjCAMERA_FREE
     opt = mujoco.MjvOption()
     opt.geomgroup[:] = 1
-    from simgrasp.objects.mjcf import COLLISION_GROUP
-
     with mujoco.Renderer(model, tile, tile) as r:
         for i, (o, (c, diag)) in enumerate(zip(objects, centres)):
             cam.lookat[:] = c

@@ -14,9 +14,12 @@ downloads that lack it).
 """
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass
 from functools import lru_cache
 
+import simgrasp
+from simgrasp.objects import store
 from simgrasp.objects.material import Material, ring_stiffness, ring_yield_strain
 from simgrasp.objects.spec import ObjectSpec
 
@@ -166,20 +169,14 @@ CATALOGUE: dict[str, Entry] = {
 
 
 def asset_dir():
-    import simgrasp
-
     return simgrasp.ASSETS / "objects" / SET_NAME
 
 
 @lru_cache(maxsize=1)
 def _load_cached() -> tuple[ObjectSpec, ...]:
-    from simgrasp.objects import store
-
     return tuple(store.load_folder(asset_dir()))
 
 
 def load_ycb50() -> list[ObjectSpec]:
     """The shipped ycb50 objects (no scans, no CoACD).  Fresh copies each call."""
-    import copy
-
     return [copy.deepcopy(o) for o in _load_cached()]

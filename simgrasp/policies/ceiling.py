@@ -39,6 +39,7 @@ from typing import Any
 
 import numpy as np
 
+from simgrasp.datagen import labels
 from simgrasp.grasp.grasp import WorldGrasp
 from simgrasp.policies.base import DEFAULT_MU, Policy, apply_width
 from simgrasp.policies.oracle import OracleConfig, grasps_from_parts
@@ -90,8 +91,6 @@ def _state_seed(cell: Any, names: list[str]) -> int:
 def opening_for(width: float) -> float | None:
     """The label opening rule (:func:`simgrasp.datagen.labels.opening_for`: W + 2 min(10 mm, 0.25 W), at
     least 2 mm a side, capped by the hand) for an object ``width`` m across the jaws; None if it does not fit."""
-    from simgrasp.datagen import labels
-
     return labels.opening_for(width) if labels.fits(width) else None
 
 
@@ -123,6 +122,8 @@ class CeilingPolicy(Policy):
 
         ``parts``: the object's world collision parts; ``hulls``: every active object's world hulls.
         """
+        # lazy: datagen.candidates loads MuJoCo and scipy (~1 s), and the policy registry, which
+        # `simgrasp --help` loads, imports this module
         from simgrasp.datagen.candidates import CandidateConfig, contacts_at, sample_candidates
 
         table_z = cell.workspace.table_z
@@ -160,7 +161,7 @@ class CeilingPolicy(Policy):
         clutter = len(cell.active_objects()) > 1
         target = None if clutter else names[0]
         rng = np.random.default_rng(_state_seed(cell, names))
-        from simgrasp.datagen.candidates import object_hulls
+        from simgrasp.datagen.candidates import object_hulls  # lazy: see _proposals
 
         # Each object's parts and hulls once per attempt: every object is an obstacle to every other's fingers.
         parts = {n: cell.object_parts_world(n) for n in names}

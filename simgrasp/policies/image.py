@@ -21,6 +21,7 @@ from simgrasp.grasp.grasp import Grasp, WorldGrasp
 from simgrasp.grasp.world import executable
 from simgrasp.plugin import DetectorCamera, as_detector
 from simgrasp.policies.base import DEFAULT_MU, Policy
+from simgrasp.policies.suppress import failed_points, image_regions, outside_world
 
 Detect = Callable[[np.ndarray, np.ndarray, np.ndarray], Sequence[Grasp]]
 
@@ -79,12 +80,8 @@ class DetectorPolicy(Policy):
         camera = DetectorCamera.build(obs.camera, workspace)
         failed = []
         if self.suppress is not None:
-            from simgrasp.policies.suppress import failed_points
-
             failed = failed_points(history, self.suppress)
         if failed and getattr(self.detect, "accepts_suppress", False):
-            from simgrasp.policies.suppress import image_regions
-
             regions = image_regions(failed, obs.camera, obs.depth, self.suppress.radius_m)
             grasps = checked_grasps(self.detect(obs.rgb, obs.depth, camera, suppress=regions), self.name)
         else:
@@ -96,8 +93,6 @@ class DetectorPolicy(Policy):
             if wg is not None:  # None: a non-finite prediction, no valid depth under it: not executable
                 out.append(wg)
         if failed:
-            from simgrasp.policies.suppress import outside_world
-
             out = outside_world(out, failed, self.suppress.radius_m)
         return out
 

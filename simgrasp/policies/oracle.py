@@ -62,6 +62,7 @@ class OracleConfig:
 
 def _hull(points_xy: np.ndarray) -> np.ndarray:
     """Counter-clockwise convex hull (H, 2); a degenerate input gives its extreme points."""
+    # lazy: scipy.spatial costs ~0.3 s, and the policy registry (loaded by `simgrasp --help`) imports this module
     from scipy.spatial import ConvexHull, QhullError
 
     pts = np.asarray(points_xy, float)
@@ -111,7 +112,7 @@ class _Parts:
     """
 
     def __init__(self, parts_world: list[np.ndarray]) -> None:
-        from scipy.spatial import ConvexHull, QhullError
+        from scipy.spatial import ConvexHull, QhullError  # lazy: see _hull
 
         self.verts, self.edges = [], []
         for v in parts_world:

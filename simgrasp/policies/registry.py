@@ -28,13 +28,17 @@ import os
 import re
 import sys
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 from typing import Any
 
+import simgrasp
 from simgrasp.errors import SimgraspError
 from simgrasp.plugin import load_user_function
 from simgrasp.policies.base import DEFAULT_MU, Policy
+from simgrasp.policies.ceiling import CeilingConfig, CeilingPolicy
+from simgrasp.policies.image import BrokenPolicy, DetectorPolicy
+from simgrasp.policies.oracle_policy import OraclePolicy
 
 #: Network policy name -> default checkpoint file in models/ (issue 6 ships them).
 NETWORKS = {
@@ -136,8 +140,6 @@ def _sha256(path: Path) -> str:
 def resolve_policy(name: str, checkpoint: str | os.PathLike | None = None,
                    settings: dict | None = None) -> PolicySpec:
     """Check ``--policy`` / ``--checkpoint`` / ``--policy-arg`` and return the spec workers build from."""
-    import simgrasp
-
     if settings and ":" not in name and name != "oracle":
         raise SimgraspError(f"--policy-arg applies only to plug-in classes (file.py:Class or module:Class) "
                             f"and the oracle, not {name!r}")
@@ -152,7 +154,7 @@ def resolve_policy(name: str, checkpoint: str | os.PathLike | None = None,
                 f"{_TRAIN_HINT[name]} --out {path}`, or pass --checkpoint FILE"
             )
         path = path.resolve()
-        from simgrasp.nets.checkpoint import load_checkpoint
+        from simgrasp.nets.checkpoint import load_checkpoint  # lazy: torch (~2 s), only for a network policy
 
         model, mode = ARCHITECTURE[name]
         ck = load_checkpoint(path)
@@ -180,10 +182,6 @@ def ceiling_settings(settings: dict | None) -> dict | None:
     """The oracle's ``--policy-arg`` settings, checked against :class:`CeilingConfig` (None if none)."""
     if not settings:
         return None
-    from dataclasses import fields
-
-    from simgrasp.policies.ceiling import CeilingConfig
-
     known = {f.name: f.type for f in fields(CeilingConfig)}
     for k, v in settings.items():
         if k not in known:
@@ -217,8 +215,6 @@ def policy_sources(spec: PolicySpec) -> dict[str, str]:
     are part of simgrasp, whose commit identifies them: an empty dict."""
     if spec.kind != "user":
         return {}
-    import inspect
-
     fn = load_user_function(spec.name)
     module = sys.modules.get(getattr(fn, "__module__", "") or "")
     files = set()
@@ -256,9 +252,7 @@ def settings_files(spec: PolicySpec) -> dict[str, str]:
 
 
 def build_policy(spec: PolicySpec, mu: float = DEFAULT_MU, width: str = "adaptive") -> Policy:
-    """The policy a worker runs (imports torch or the oracle only here)."""
-    from simgrasp.policies.image import DetectorPolicy
-
+    """The policy a worker runs (imports torch only here)."""
     if spec.kind == "network":
         from simgrasp.nets.detector import network_detector  # torch: only in a worker that runs a network
 
@@ -269,8 +263,6 @@ def build_policy(spec: PolicySpec, mu: float = DEFAULT_MU, width: str = "adaptiv
             try:
                 obj = obj(**(spec.settings or {}))  # once per worker: the policy is cached per context
             except Exception as exc:  # noqa: BLE001 - the plug-in's failure, recorded per trial
-                from simgrasp.policies.image import BrokenPolicy
-
                 broken = BrokenPolicy(f"{spec.name}({_settings_text(spec.settings)}) raised "
                                       f"{type(exc).__name__}: {exc}", spec.slug, mu=mu, width=width)
                 broken.settings = spec.settings
@@ -279,14 +271,10 @@ def build_policy(spec: PolicySpec, mu: float = DEFAULT_MU, width: str = "adaptiv
         pol.settings = spec.settings
         return pol
     if spec.kind == "ceiling":
-        from simgrasp.policies.ceiling import CeilingConfig, CeilingPolicy
-
         pol = CeilingPolicy(mu=mu, width=width, config=CeilingConfig(**(spec.settings or {})))
         pol.settings = spec.settings
         return pol
     if spec.kind in ("geometric", "oracle"):  # "oracle": a run recorded before the ceiling oracle
-        from simgrasp.policies.oracle_policy import OraclePolicy
-
         return OraclePolicy(mu=mu, width=width)
     raise SimgraspError(f"unknown policy kind {spec.kind!r}")
 

@@ -22,6 +22,7 @@ import sys
 import time
 import traceback
 from collections.abc import Callable, Iterable
+from contextlib import closing
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -30,6 +31,9 @@ import numpy as np
 
 from simgrasp.errors import SimgraspError
 from simgrasp.outcome import NO_OUTCOME_STATUSES
+from simgrasp.runner.ray_backend import supervise_ray
+from simgrasp.runner.schedule import grouped_order
+from simgrasp.runner.supervisor import supervise
 
 
 @dataclass(frozen=True)
@@ -160,7 +164,7 @@ def run_trials(
     done = read_results(out_file)
     todo = [s for s in specs if s.id not in done]
 
-    from tqdm import tqdm
+    from tqdm import tqdm  # lazy: ~30 ms, and every command module imports this one for `simgrasp --help`
 
     if score is None:
         def score(rec: dict) -> tuple[int, int]:
@@ -183,25 +187,15 @@ def run_trials(
     supervised = workers >= 1 and (workers > 1 or isolate or bool(trial_timeout))
     try:
         if backend == "ray" and todo:
-            from contextlib import closing
-
-            from simgrasp.runner.ray_backend import supervise_ray
-
             with closing(supervise_ray(todo, fn, run_one, max(workers, 1), trial_timeout, init_worker, outputs,
                                        ray_address)) as recs:
                 for rec in recs:
                     record(rec)
         elif not supervised or not todo:
-            from simgrasp.runner.schedule import grouped_order
-
             init_worker()
             for spec in grouped_order(todo):
                 record(run_one(fn, spec))
         else:
-            from contextlib import closing
-
-            from simgrasp.runner.supervisor import supervise
-
             # closing(): a failed write stops the workers now, not when the generator is collected.
             with closing(supervise(todo, fn, run_one, workers, trial_timeout, init_worker)) as recs:
                 for rec in recs:

@@ -34,7 +34,7 @@ from simgrasp.runner.supervisor import failure_record
 
 
 def import_ray() -> Any:
-    try:
+    try:  # lazy: Ray is optional (simgrasp[ray]) and takes seconds to import
         import ray
     except ImportError:
         raise SimgraspError("--backend ray needs Ray: pip install 'simgrasp[ray]' (or pip install ray)") from None

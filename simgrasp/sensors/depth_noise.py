@@ -168,7 +168,7 @@ def apply_depth_noise(depth: np.ndarray, rng: np.random.Generator, model: DepthN
         holes |= band & (u < m.edge_drop_prob)
     if m.blob_fraction > 0:
         # Threshold of a unit-variance field: the covered fraction is the normal tail.
-        from scipy.stats import norm
+        from scipy.stats import norm  # lazy: scipy.stats costs ~0.7 s; only blob holes need it
 
         holes |= blob_field > norm.isf(m.blob_fraction)
     if m.pixel_drop_prob > 0:

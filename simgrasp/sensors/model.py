@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from simgrasp.errors import SimgraspError
+from simgrasp.runner import derive_seed
 from simgrasp.sensors.calibration import as_told, calibration_error, told_camera
 from simgrasp.sensors.depth_noise import DepthNoise, apply_depth_noise
 from simgrasp.sensors.presets import CAMERA_PRESETS, NOISE_PRESETS, TRAINING_NOISE, CameraPreset
@@ -105,8 +106,6 @@ class SensorModel:
     def observe(self, obs: Any, seed: int, calib_seed: int | None = None) -> Any:
         """What the policy sees of the rendered ``obs``: noisy depth (seed ``seed``), told camera pose
         (seed ``calib_seed``, default ``seed``).  With no noise and no error it is ``obs`` itself."""
-        from simgrasp.runner import derive_seed
-
         changes = {}
         if self.noise is not None:
             rng = np.random.default_rng(derive_seed(seed, "depth-noise"))
@@ -136,6 +135,7 @@ def configure_cell(cell: Any, preset: CameraPreset) -> Any:
 
 def cell_config(preset: CameraPreset, base: Any = None) -> Any:
     """A CellConfig rendering at the preset's resolution."""
+    # lazy: the simulation loads MuJoCo, and `simgrasp --help` loads the sensors for their presets
     from simgrasp.simulation import CellConfig
 
     return replace(base or CellConfig(), width=int(preset.width), height=int(preset.height))
@@ -143,7 +143,7 @@ def cell_config(preset: CameraPreset, base: Any = None) -> Any:
 
 def make_cell(objects: list, sensor: SensorModel | None = None, base: Any = None) -> Any:
     """A Cell whose camera is the sensor's camera preset (``base``: the rest of its CellConfig)."""
-    from simgrasp.simulation import Cell
+    from simgrasp.simulation import Cell  # lazy: see cell_config
 
     preset = (sensor or SensorModel()).camera_preset
     return configure_cell(Cell(objects, cell_config(preset, base)), preset)
