@@ -73,3 +73,31 @@ def test_failure_modes_split_misses_by_place_and_angle():
     res = EvalResult(accuracy={0.25: 0.25}, n_images=4, best_iou=[0.9, 0.1, 0.0, 0.1],
                      nearest=[(1.0, 2.0), (2.0, 60.0), (30.0, 5.0), (3.0, 10.0)])
     assert res.failure_modes() == {"wrong_angle": 1, "low_overlap": 1, "elsewhere": 1}
+
+
+def test_evaluation_scores_the_grasp_the_detector_decodes(tmp_path):
+    """One decode route: evaluation's top grasp per image is Detector.grasps' on the same maps and settings
+    (place and angle to the nearest label, and the width error, identify the grasp)."""
+    from simgrasp.grasp.metric import width_error
+    from simgrasp.nets.detector import Detector
+    from simgrasp.nets.evaluate import _nearest_label
+
+    rng = np.random.default_rng(0)
+    for i in range(5):  # textured images, so that each image's maps (and top grasp) differ
+        write_sample(tmp_path / "d", Sample(rgb=rng.integers(0, 255, (H, W, 3), np.uint8),
+                                            depth=rng.uniform(0.6, 0.8, (H, W)).astype(np.float32),
+                                            rects=params_to_rects(20.0 + 5 * i, 30.0, 0.3 * i, 20.0, 8.0),
+                                            object_id=f"o{i}", sample_id=f"s{i:02d}"))
+    ds = GraspDataset(open_reader(tmp_path / "d"), None, _cfg())
+    torch.manual_seed(3)
+    net = build_model({"name": "ggcnn", "input_mode": "rgbd"})
+    settings = {"jaw_length": 8.0, "sigma": 0.5}  # not decode's defaults: a route that drops them scores others
+    res = evaluate_net(net, ds, settings, batch_size=2)
+    det = Detector(net, ds.cfg, settings, channels_last=False, fold_bn=False)
+    nearest, werr = [], []
+    for i in range(len(ds)):
+        (g,) = det.grasps(det.maps(ds[i]["x"]), None)
+        nearest.append(_nearest_label(g, ds.rects(i)))
+        werr.append(width_error(g, ds.rects(i), 30.0))
+    np.testing.assert_allclose(np.array(res.nearest), np.array(nearest), rtol=1e-6)
+    np.testing.assert_allclose(res.width_err, werr, rtol=1e-6)

@@ -1,7 +1,7 @@
 """Rectangle-metric evaluation of a grasp network on a dataset fold (paper 5.2, table 3).
 
-The network's top grasp per image (:func:`simgrasp.grasp.decode.decode`
-with the checkpoint's decoding settings, global maximum of smoothed Q) is
+The network's top grasp per image (:func:`simgrasp.nets.detector.decode_maps`, the
+detector's own decoding, with the checkpoint's settings: global maximum of smoothed Q) is
 compared with the image's labelled rectangles, both in network pixels (the
 same similarity map takes both there, and the Jaccard index and angles are
 invariant under it).  Accuracy = share of images whose top grasp has an angle
@@ -37,12 +37,11 @@ from simgrasp.data.dataset import GraspDataset
 from simgrasp.data.preprocess import PreprocessConfig
 from simgrasp.data.splits import dataset_split
 from simgrasp.errors import SimgraspError
-from simgrasp.grasp.decode import decode
 from simgrasp.grasp.grasp import Grasp
 from simgrasp.grasp.metric import THRESHOLDS, WIDTH_TOL, max_iou, max_iou_width, width_error
 from simgrasp.grasp.rect import angle_diff, rects_to_params
 from simgrasp.nets.checkpoint import load_checkpoint
-from simgrasp.nets.detector import Detector
+from simgrasp.nets.detector import Detector, decode_maps
 from simgrasp.nets.losses import grasp_loss
 
 SPLIT_LABEL = {"image": "IW", "object": "OW"}
@@ -144,7 +143,7 @@ def evaluate_net(net: nn.Module, dataset: GraspDataset, decode_kw: dict | None =
                 if len(rects) == 0:
                     unlabelled += 1
                     continue
-                g = top_grasp(maps, b, cfg.width_scale, decode_kw)
+                g = decode_maps(maps, cfg.width_scale, decode_kw, n=1, b=b)[0]
                 best.append(max_iou(g, rects, angle_deg))
                 best_w.append(max_iou_width(g, rects, angle_deg, WIDTH_TOL))
                 werr.append(width_error(g, rects, angle_deg))
@@ -168,12 +167,6 @@ def _nearest_label(g: Grasp, rects: np.ndarray) -> tuple[float, float]:
     d = np.hypot(x - g.x, y - g.y)
     k = int(np.argmin(d))
     return float(d[k]), float(np.rad2deg(angle_diff(g.angle, a[k])))
-
-
-def top_grasp(maps: dict[str, np.ndarray], b: int, width_scale: float, decode_kw: dict | None = None) -> Grasp:
-    kw = dict(decode_kw or {})
-    kw.pop("n_grasps", None)
-    return decode(maps["q"][b], maps["cos"][b], maps["sin"][b], maps["width"][b], width_scale, n_grasps=1, **kw)[0]
 
 
 def evaluate_checkpoint(data: str, checkpoint: str, split: str | None = None, fold: str = "test",
