@@ -29,7 +29,6 @@ import numpy as np
 
 from simgrasp.errors import SimgraspError
 from simgrasp.gripper import MAX_WIDTH
-from simgrasp.objects import library
 from simgrasp.objects.geometry import min_width_xy
 from simgrasp.objects.mjcf import object_vertices
 
@@ -97,7 +96,11 @@ def run_width_correlation(records: list[dict], run: RunConfig, object_key: str =
     name = run.objects
     if name:
         try:
-            widths = narrowest_widths(library.load_object_set(name))
+            # lazy: the library loads trimesh and scipy (~1 s); of the modules that import this one (the summary,
+            # the protocols, replays, reports) only this line needs it
+            from simgrasp.objects.library import load_object_set
+
+            widths = narrowest_widths(load_object_set(name))
         except (SimgraspError, OSError, ValueError):
             widths = None
     return width_correlation(records, widths, object_key)

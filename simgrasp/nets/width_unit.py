@@ -27,7 +27,7 @@ import numpy as np
 from simgrasp.data.preprocess import PreprocessConfig
 from simgrasp.errors import SimgraspError
 from simgrasp.grasp.rect import rects_to_params
-from simgrasp.gripper import MAX_WIDTH
+from simgrasp.hand import MAX_WIDTH
 
 WIDTH_UNITS = ("auto", "max_opening", "half_size")
 #: Samples read to find the typical grasp depth: enough for a stable median, cheap to load.
