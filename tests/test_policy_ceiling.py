@@ -129,6 +129,21 @@ def test_clutter_search_starts_on_another_object_after_a_failure(cell):
     assert pol.plan_info["order"][-1] == first and pol.plan_info["order"][0] != first
 
 
+def test_clutter_search_goes_on_past_the_budget_only_while_nothing_succeeded(cell):
+    cell.reset()
+    _place(cell, "box", 0.5, 0.05)
+    _place(cell, "cylinder", 0.5, -0.08)
+    assert cell.settle(1.0)
+    # budget 0: a single object's search would stop at once; clutter searches on to its first success
+    pol = CeilingPolicy(mu=0.4, config=CeilingConfig(budget=0, clutter_successes=2, clutter_extended_budget=12))
+    pol.plan(None, cell)
+    info = pol.plan_info
+    assert info.get("extended") and info["verified_success"] == 1 and 1 <= info["simulated"] <= 12
+    pol = CeilingPolicy(mu=0.4, config=CeilingConfig(budget=0, clutter_extended_budget=0))
+    pol.plan(None, cell)
+    assert pol.plan_info["simulated"] == 0 and not pol.plan_info.get("extended")
+
+
 def test_opening_rule():
     assert opening_for(0.04) == pytest.approx(0.06)  # W + 2 x 10 mm
     assert opening_for(0.02) == pytest.approx(0.03)  # W + 2 x 0.25 W

@@ -22,7 +22,9 @@ upper bound.
   (:func:`search_order`): the budget goes to the rest of the pile first instead
   of to the same failing object again, which the protocol's three-failures rule
   would otherwise turn into the end of the episode.
-* No success within ``budget`` simulated candidates: the candidate that lifted
+* In clutter, no success within ``budget``: the search goes on up to
+  :attr:`CeilingConfig.clutter_extended_budget` candidates before it gives up.
+* No success within the budget: the candidate that lifted
   its object highest goes first (it fails, honestly recorded).
 
 What it did is in :attr:`CeilingPolicy.plan_info` (candidates proposed and
@@ -56,6 +58,10 @@ class CeilingConfig:
     samples_per_object: int = 16  # antipodal samples proposed per object
     clutter_successes: int = 2  # verified successes compared for disturbance in clutter (each costs a grasp)
     defer_failed: bool = True  # clutter: objects that failed since the last success are searched last
+    # Clutter: with no verified success within ``budget``, the search goes on up to this many candidates
+    # (0: stop at ``budget``).  It costs what the protocol would spend anyway: without it such an
+    # attempt fails, and three of them (3 x 12 candidates) end the episode.
+    clutter_extended_budget: int = 36
     # The TCP goes no deeper than this below the object's top: the Franka finger is
     # 54 mm long from the hand's palm (assets/panda/hand_body.xml) and the palm must clear the top.
     max_depth_below_top: float = 0.04
@@ -181,9 +187,13 @@ class CeilingPolicy(Policy):
         callback, cell.step_callback = cell.step_callback, None  # a viewer or video must not see the search
         tried: list[tuple[WorldGrasp, Any, float]] = []
         try:
+            limit = self.config.budget
             for g in proposals:
-                if info["simulated"] >= self.config.budget:
-                    break
+                if info["simulated"] >= limit:
+                    if not (clutter and info["verified_success"] == 0 and limit < self.config.clutter_extended_budget):
+                        break
+                    limit = self.config.clutter_extended_budget  # nothing verified yet: search on
+                    info["extended"] = True
                 executed = apply_width(g, self.width, self.mu)
                 if cell.check_grasp(executed) is not None:  # IK / workspace: refused without simulating
                     continue
@@ -201,7 +211,8 @@ class CeilingPolicy(Policy):
                 info["outcomes"][kind] = info["outcomes"].get(kind, 0) + 1
                 if out.success:
                     info["verified_success"] += 1
-                    if not clutter or info["verified_success"] >= self.config.clutter_successes:
+                    # past the budget the first success is enough: the extension is for finding one
+                    if not clutter or info["verified_success"] >= self.config.clutter_successes or info.get("extended"):
                         break
         finally:
             cell.restore(snap)
