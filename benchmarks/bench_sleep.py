@@ -23,8 +23,6 @@ import argparse
 import json
 import os
 import platform
-import resource
-import shutil
 import subprocess
 import sys
 import tempfile
@@ -37,28 +35,10 @@ sys.path.insert(0, str(ROOT))
 from simgrasp.bench.summary import kind  # noqa: E402
 from simgrasp.runner import read_results  # noqa: E402
 
+sys.path.insert(0, str(ROOT / "benchmarks"))
+from bench_speed import timed  # noqa: E402  (the same timing as the speed benchmark)
+
 BENCH = ROOT / "benchmarks"
-
-
-def _load() -> list[float]:
-    return [round(x, 2) for x in os.getloadavg()]
-
-
-def _timed(argv: list[str], out: Path) -> dict:
-    shutil.rmtree(out, ignore_errors=True)
-    env = dict(os.environ, PYTHONPATH=str(ROOT), MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"))
-    before = _load()
-    ru0 = resource.getrusage(resource.RUSAGE_CHILDREN)
-    t0 = time.perf_counter()
-    proc = subprocess.run([sys.executable, "-m", "simgrasp.cli", *argv, "--out", str(out), "--no-progress"],
-                          env=env, capture_output=True, text=True, cwd=str(ROOT))
-    wall = time.perf_counter() - t0
-    ru1 = resource.getrusage(resource.RUSAGE_CHILDREN)
-    cpu = (ru1.ru_utime - ru0.ru_utime) + (ru1.ru_stime - ru0.ru_stime)
-    if proc.returncode not in (0, 1):
-        raise SystemExit(f"{' '.join(argv)} failed:\n{proc.stderr[-3000:]}")
-    return {"command": "simgrasp " + " ".join(argv), "wall_s": round(wall, 1), "cpu_s": round(cpu, 1),
-            "load_before": before, "load_after": _load()}
 
 
 def _attempt_view(a: dict) -> dict:
@@ -121,7 +101,7 @@ def measure(a: argparse.Namespace, save=None) -> dict:
         for mode, extra in (("off", []), ("on", ["--sleep"])):
             out = tmp / f"{s}-{mode}"
             print(f"{s} sleep {mode} ...", file=sys.stderr, flush=True)
-            row[mode] = _timed(base + extra, out)
+            row[mode] = timed(ROOT, base + extra, out)
             row[mode]["run_dir"] = str(out)
         off, on = (read_results(Path(row[m]["run_dir"]) / "trials.jsonl") for m in ("off", "on"))
         row["totals"] = {"off": _totals(off), "on": _totals(on)}

@@ -91,11 +91,16 @@ def test_budget_zero_simulates_nothing(cell):
     assert pol.plan_info["simulated"] == 0 and grasps
 
 
-def test_clutter_picks_a_verified_grasp_and_records_the_disturbance(cell):
+def _pair(cell):
+    """A box and a cylinder side by side, settled: the smallest clutter."""
     cell.reset()
     _place(cell, "box", 0.5, 0.05)
     _place(cell, "cylinder", 0.5, -0.08)
     assert cell.settle(1.0)
+
+
+def test_clutter_picks_a_verified_grasp_and_records_the_disturbance(cell):
+    _pair(cell)
     pol = CeilingPolicy(mu=0.4, config=CeilingConfig(clutter_successes=2))
     grasps = pol.plan(None, cell)
     info = pol.plan_info
@@ -118,10 +123,7 @@ def test_search_order_defers_the_objects_that_failed_since_the_last_success():
 
 
 def test_clutter_search_starts_on_another_object_after_a_failure(cell):
-    cell.reset()
-    _place(cell, "box", 0.5, 0.05)
-    _place(cell, "cylinder", 0.5, -0.08)
-    assert cell.settle(1.0)
+    _pair(cell)
     pol = CeilingPolicy(mu=0.4, config=CeilingConfig(clutter_successes=1))
     pol.plan(None, cell)
     first = pol.plan_info["order"][0]
@@ -130,10 +132,7 @@ def test_clutter_search_starts_on_another_object_after_a_failure(cell):
 
 
 def test_clutter_search_goes_on_past_the_budget_only_while_nothing_succeeded(cell):
-    cell.reset()
-    _place(cell, "box", 0.5, 0.05)
-    _place(cell, "cylinder", 0.5, -0.08)
-    assert cell.settle(1.0)
+    _pair(cell)
     # budget 0: a single object's search would stop at once; clutter searches on to its first success
     pol = CeilingPolicy(mu=0.4, config=CeilingConfig(budget=0, clutter_successes=2, clutter_extended_budget=12))
     pol.plan(None, cell)

@@ -295,7 +295,11 @@ def flex_surface(obj: ObjectSpec) -> tuple[np.ndarray, np.ndarray]:
     if obj.visual_vertices is None or obj.visual_faces is None:
         # the hull with every face moved inwards by the skin radius, then remeshed evenly
         return _even_hull(_shrunk_hull(object_vertices(obj), FLEX_RADIUS), FLEX_SPACING)
-    v, f, n = _visual_flex_surface(obj)
+    return _skin(*_visual_flex_surface(obj))
+
+
+def _skin(v: np.ndarray, f: np.ndarray, n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A visual flex surface moved inwards by the skin radius along its vertex normals."""
     # without this the skin would make the object 2 radii wider than the nodes that carry its strain
     return v - FLEX_RADIUS * n, f
 
@@ -333,7 +337,8 @@ def _barycentric(tri: np.ndarray, p: np.ndarray) -> np.ndarray:
     return np.stack([1.0 - v - w, v, w], axis=-1)
 
 
-def flex_texcoords(obj: ObjectSpec) -> tuple[np.ndarray, np.ndarray] | None:
+def flex_texcoords(obj: ObjectSpec, surface: tuple[np.ndarray, np.ndarray] | None = None
+                   ) -> tuple[np.ndarray, np.ndarray] | None:
     """Texture coordinates of the flex :func:`flex_surface` makes of ``obj``: (uv (3M, 2), per-corner index (M, 3)).
 
     None without a textured visual mesh.  Each flex triangle lies inside one triangle of the
@@ -346,7 +351,8 @@ def flex_texcoords(obj: ObjectSpec) -> tuple[np.ndarray, np.ndarray] | None:
         return None
     from scipy.spatial import cKDTree  # lazy: module doc
 
-    verts, faces, _ = _visual_flex_surface(obj)
+    # ``surface``: the (vertices, triangles) of :func:`_visual_flex_surface` when the caller has them
+    verts, faces = surface if surface is not None else _visual_flex_surface(obj)[:2]
 
     vis_v = np.asarray(obj.visual_vertices, float)
     vis_f = np.asarray(obj.visual_faces, int)
@@ -388,7 +394,8 @@ def flex_young(obj: ObjectSpec, size: np.ndarray) -> float:
 
 def _add_deformable(spec: mujoco.MjSpec, obj: ObjectSpec, name: str, pos, quat) -> None:
     mat = obj.material
-    verts, faces = flex_surface(obj)
+    raw = _visual_flex_surface(obj) if obj.visual_vertices is not None and obj.visual_faces is not None else None
+    verts, faces = flex_surface(obj) if raw is None else _skin(*raw)  # the visual surface is refined once
     lo, size = flex_block(verts)
     young = flex_young(obj, size)
     k = float(mat.stiffness)
@@ -433,7 +440,7 @@ def _add_deformable(spec: mujoco.MjSpec, obj: ObjectSpec, name: str, pos, quat) 
     flex = spec.flexes[-1]
     flex.nodebody = [name if b == old else b for b in flex.nodebody]
     flex.vertbody = [name if b == old else b for b in flex.vertbody]
-    tc = flex_texcoords(obj)
+    tc = None if raw is None else flex_texcoords(obj, raw[:2])
     if tc is not None:  # render only: the flex's physics does not read it
         uv, corner = tc
         flex.texcoord = uv.ravel().tolist()
