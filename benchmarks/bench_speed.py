@@ -42,6 +42,10 @@ TARGETS = {"single": ("wall time ratio new/old", 0.5, "<="), "clutter": ("wall t
            "dataset": ("scenes per minute ratio new/old", 1.5, ">=")}
 
 
+#: The baseline's default object set (77ee984 predates ycb50, today's default): the new side runs it
+#: too, so both time the same objects, trials and workers.
+SAME_OBJECTS = ["--set", "household50"]
+
 PHYSICS_NOTE = ("**The physics differs** (the old commit predates the force-capped gripper, flex objects and the "
                 "discrete integrator), so outcomes differ.")
 
@@ -115,6 +119,8 @@ def measure(a: argparse.Namespace) -> dict:
         for side, tree in trees.items():
             films_flag = side == "new" or a.baseline_films
             extra = ["--report-videos", "0"] if (films_flag and name != "dataset") else []
+            if side == "new" and name != "dataset":
+                extra += SAME_OBJECTS
             r = timed(tree, argv + extra, out / f"{name}-{side}")
             if name == "dataset":
                 dataset_stats(out / f"{name}-{side}", r, a.scenes)
@@ -123,7 +129,7 @@ def measure(a: argparse.Namespace) -> dict:
                   f"{r['headline'][:90]}", flush=True)
         if name == "single" and not a.no_films:
             # the new code also films example trials into its report by default (the old one had no films)
-            r = timed(ROOT, argv, out / f"{name}-new-films")
+            r = timed(ROOT, argv + SAME_OBJECTS, out / f"{name}-new-films")
             row["new_with_films"] = r
             print(f"{name:8s} new, default report films: {r['wall_s']:7.1f} s", flush=True)
         res["runs"][name] = row

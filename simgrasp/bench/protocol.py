@@ -14,10 +14,20 @@ from simgrasp.bench.summary import SUMMARIZERS
 from simgrasp.limits import DEFAULT_TRIAL_TIMEOUT_S
 from simgrasp.runner import TrialSpec, read_results, run_trials
 
-#: Mean wall time of one trial in a worker (s), for the plan printed before a run: the slowest
-#: means of experiments/results/*/timing.json (single-oracle 0.82 s, clutter-oracle-fixed 25 s
-#: per episode; 2-CPU VM, 2026-12).  An estimate, not a promise.
-TRIAL_SECONDS = {"single": 0.8, "mu-sweep": 0.8, "clutter": 25.0}
+#: Mean wall time of one trial in a worker (s) by protocol and policy kind, for the plan printed
+#: before a run: the slowest means of experiments/results/*/timing.json (2-CPU VM, 2026-12):
+#: networks single-edinet-perfect 0.91 s, mu-sweep-edinet-ycb50 0.84 s, clutter-edinet-fixed-ycb50
+#: 82 s an episode; geometric oracle single-geometric 1.5 s, mu-sweep-geometric 1.8 s,
+#: clutter-geometric 338 s; the ceiling oracle tries its candidates in the physics: single-oracle
+#: 6.7 s, mu-sweep-oracle 2.7 s, clutter-oracle ~510 s an episode (the first 3 episodes of the
+#: day-6 run).  An estimate, not a promise; a resumed run uses the mean of the trials it kept.
+TRIAL_SECONDS = {
+    "single": {"network": 0.9, "geometric": 1.5, "ceiling": 6.7},
+    "mu-sweep": {"network": 0.9, "geometric": 1.8, "ceiling": 2.7},
+    "clutter": {"network": 82.0, "geometric": 340.0, "ceiling": 510.0},
+}
+#: A policy kind not in the table (a user plug-in) is estimated as a network.
+DEFAULT_KIND = "network"
 #: Runs estimated to take longer than this (s) print their plan before they start.
 PLAN_ABOVE_S = 60.0
 
@@ -41,14 +51,23 @@ def _minutes(seconds: float) -> str:
     return f"{seconds / 60:.0f} min" if seconds >= 90 else f"{seconds:.0f} s"
 
 
-def plan(protocol: str, todo: int, workers: int) -> str | None:
-    """The line announcing a long run (trials, workers, estimated time), or None for a short one."""
-    per = TRIAL_SECONDS.get(protocol, 1.0)
+def plan(protocol: str, todo: int, workers: int, policy_kind: str = DEFAULT_KIND,
+         measured: list[float] | None = None) -> str | None:
+    """The line announcing a long run (trials, workers, estimated time), or None for a short one.
+
+    ``measured``: wall times of the trials a resumed run kept; their mean replaces the table's.
+    """
+    if measured:
+        per, source = round(sum(measured) / len(measured), 1), f"measured over {len(measured)} kept trials"
+    else:
+        policy_kind = {"oracle": "geometric"}.get(policy_kind, policy_kind)  # runs from before the ceiling
+        table = TRIAL_SECONDS.get(protocol, {})
+        per, source = table.get(policy_kind, table.get(DEFAULT_KIND, 1.0)), f"typical for a {policy_kind} policy"
     est = todo * per / max(workers, 1)
     if est <= PLAN_ABOVE_S:
         return None
     return (f"plan: {todo} {protocol} trials on {workers} worker(s), about {_minutes(est)} "
-            f"(~{per:g} s per trial per worker); interrupt any time, the same command resumes")
+            f"(~{per:g} s per trial per worker, {source}); interrupt any time, the same command resumes")
 
 
 def execute(run: RunConfig, specs: list[TrialSpec], fn: Callable[[TrialSpec], dict[str, Any]], out_dir: Path,
@@ -60,11 +79,13 @@ def execute(run: RunConfig, specs: list[TrialSpec], fn: Callable[[TrialSpec], di
     """
     out_dir = runfolder.prepare(out_dir, run.to_dict(), opts.command, identity=opts.identity, restart=opts.restart)
     ids = {s.id for s in specs}
-    kept = len(ids & set(read_results(out_dir / runfolder.TRIALS)))
-    todo = len(specs) - kept
+    done = read_results(out_dir / runfolder.TRIALS)
+    kept_ids = ids & set(done)
+    kept, todo = len(kept_ids), len(specs) - len(kept_ids)
     if kept:
         print(f"resuming {out_dir}: kept {kept} of {len(specs)} trials, {todo} to run", file=sys.stderr)
-    line = plan(run.protocol, todo, opts.workers)
+    times = [float(done[i]["wall_time"]) for i in sorted(kept_ids) if "wall_time" in done[i]]
+    line = plan(run.protocol, todo, opts.workers, run.policy.kind, times)
     if line:
         print(line, file=sys.stderr)
     t0 = time.perf_counter()
