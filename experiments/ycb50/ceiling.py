@@ -39,8 +39,53 @@ def per_object(path: Path) -> dict[str, dict]:
         r["ok"] += kind == "success"
         if kind != "success":
             r["fail"][kind] += 1
-        r["sim"] += (rec.get("plan_info") or {}).get("simulated", 0)
+        info = rec.get("plan_info") or {}
+        r["sim"] += info.get("simulated", 0)
+        r.setdefault("tried", Counter()).update(info.get("outcomes") or {})
+        r.setdefault("recs", []).append(rec)
     return rows
+
+
+def _median(xs: list[float]) -> float:
+    xs = sorted(xs)
+    return xs[len(xs) // 2] if xs else float("nan")
+
+
+def shortfall(rows: dict[str, dict], screen: dict, mu: float | None) -> list[str]:
+    """Why each object below 10/10 falls short, from the physics of its trials and the set's screen."""
+    from simgrasp.objects.library import load_object_set  # lazy: loads the set's cards
+
+    cards = {o.name: o for o in load_object_set("ycb50")}
+    out = ["", "## Below 10/10: what the physics measured", "",
+           "Per object short of 10/10: its narrowest width W; the candidates the oracle simulated over its 10 "
+           "trials and what the physics predicted for them (*not_held*: not lifted; *damage*: strained past "
+           "yield); for the grasps executed, the median squeeze at the end of closing, the median compressive "
+           "strain against the material's yield strain, and the median rise with the gripper; and the closing "
+           f"ratios at which the set's screen found a lifting grasp.  The screen's rule (an object stays when "
+           f"some grasp lifts it at any mu in 0.1-0.9) is fixed; the benchmark runs at mu {mu}, so an object "
+           "that lifts only at another closing ratio stays in the set and caps this ceiling.", "",
+           "| object | material | W (mm) | simulated: predicted outcomes | squeeze (N) | strain / yield | rise (mm) | "
+           "screen lifted it at mu |", "|---|---|---|---|---|---|---|---|"]
+    for name in sorted(rows):
+        r = rows[name]
+        if r["ok"] == r["n"]:
+            continue
+        recs = r["recs"]
+        card = cards.get(name)
+        mat = card.material if card else None
+        ys = getattr(mat, "yield_strain", None)
+        strain = _median([float(x.get("max_strain") or 0.0) for x in recs])
+        squeeze = _median([float((x.get("extra") or {}).get("squeeze_at_close") or 0.0) for x in recs])
+        rise = _median([1000 * float((x.get("extra") or {}).get("max_rise") or 0.0) for x in recs])
+        width = _median([1000 * float(x.get("object_width") or 0.0) for x in recs])
+        tried = ", ".join(f"{k} {v}" for k, v in r["tried"].most_common())
+        sc = (screen.get("objects") or {}).get(name) or {}
+        lifted = sorted({t["mu"] for t in sc.get("tries", []) if (t.get("outcomes") or {}).get("success")})
+        mat_cell = f"{mat.kind}" + (f" ({mat.name})" if mat and mat.name else "") if mat else "?"
+        ratio = f"{strain:.2f} / {ys:.3f}" if ys else f"{strain:.2f} / -"
+        out.append(f"| {name} | {mat_cell} | {width:.0f} | {r['sim']}: {tried} | {squeeze:.1f} | {ratio} | "
+                   f"{rise:.1f} | {', '.join(f'{m:g}' for m in lifted) or 'none'} |")
+    return out
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -78,8 +123,9 @@ def main(argv: list[str] | None = None) -> int:
         geo_cell = f"{g['ok']}/{g['n']}" if g else ""
         lines.append(f"| {name} | {r['cat']} | {r['ok']}/{r['n']} | {geo_cell} | {fails} | "
                      f"{r['sim'] / max(r['n'], 1):.1f} |")
-    if SCREEN.is_file():
-        screen = json.loads(SCREEN.read_text())
+    screen = json.loads(SCREEN.read_text()) if SCREEN.is_file() else {}
+    lines += shortfall(rows, screen, cfg["run"].get("mu"))
+    if screen:
         gone = {k: v for k, v in screen["objects"].items() if not v["lifted"]}
         lines += ["", f"## Left out because no grasp lifts them (rule 5, `{screen['command']}`)", ""]
         lines += [f"- {k}: {v['reason']}" for k, v in sorted(gone.items())] or ["- none"]
