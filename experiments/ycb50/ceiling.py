@@ -88,10 +88,58 @@ def shortfall(rows: dict[str, dict], screen: dict, mu: float | None) -> list[str
     return out
 
 
+def clutter_section(run: Path) -> list[str]:
+    """The clutter ceiling: rates, and what the verification knew before each failed attempt."""
+    from simgrasp.bench.summary import episode_row  # the report's own per-episode rules
+
+    eps = [json.loads(x) for x in (run / "trials.jsonl").read_text().splitlines() if x.strip()]
+    rows = [episode_row(e) for e in eps]
+    tot = {k: sum(r[k] for r in rows) for k in ("attempts", "successes", "removed", "n_objects", "n_start")}
+    att = [a for e in eps for a in e.get("attempt_log", [])]
+    verified = [a for a in att if ((a.get("plan_info") or {}).get("verified_success") or 0) > 0]
+    unverified = [a for a in att if a not in verified]
+    ends = Counter(r["end_reason"] for r in rows)
+    left: Counter = Counter()
+    for e in eps:
+        left.update(e.get("remaining") or [])
+    cfg = json.loads((run / "config.json").read_text())
+    pct = lambda a, b: f"{a}/{b} ({100 * a / max(b, 1):.1f} %)"  # noqa: E731
+    lines = ["", f"## Clutter ceiling (`{run.resolve().relative_to(ROOT) if run.resolve().is_relative_to(ROOT) else run}`, {len(eps)} episodes)", "",
+             f"Command: `{cfg['provenance']['command']}` ({cfg['provenance'].get('date', '?')[:16]} UTC).  "
+             f"Grasp success {pct(tot['successes'], tot['attempts'])}; declutter {pct(tot['removed'], tot['n_objects'])} "
+             f"of the objects drawn, {pct(tot['removed'], tot['n_start'])} of those in the workspace once the pile "
+             f"settled (VGN's rate).  Episode ends: "
+             + ", ".join(f"{k} {v}" for k, v in sorted(ends.items())) + ".", "",
+             "Every attempt is searched first.  When the search verified a lifting grasp, the protocol executed "
+             f"it: {pct(sum(a['status'] == 'success' for a in verified), len(verified))} of those attempts "
+             "succeeded.  When no candidate in the search lifted any object, the oracle still executes its "
+             "most promising candidate and the failure is recorded (the rule of the single-object protocol, "
+             f"kept so that an attempt is never skipped): {pct(sum(a['status'] == 'success' for a in unverified), len(unverified))} "
+             "of those succeeded, and three of them in a row end the episode.  The grasp success rate above "
+             "therefore counts, as VGN's does, every attempt executed.", "",
+             "Objects left on the table when the episodes ended (how many episodes): "
+             + (", ".join(f"{k} {v}" for k, v in left.most_common()) or "none") + ".", ""]
+    fails = Counter((a.get("target") or "?", a["status"]) for a in unverified if a["status"] != "success")
+    if fails:
+        lines += ["| object aimed at | failed attempts without a verified grasp | predicted outcomes of every candidate those searches simulated (all objects) |",
+                  "|---|---|---|"]
+        pred: dict[str, Counter] = defaultdict(Counter)
+        for a in unverified:
+            pred[a.get("target") or "?"].update((a.get("plan_info") or {}).get("outcomes") or {})
+        per: Counter = Counter()
+        for (t, _), v in fails.items():
+            per[t] += v
+        for t, v in per.most_common():
+            lines.append(f"| {t} | {v} | " + ", ".join(f"{k} {n}" for k, n in pred[t].most_common()) + " |")
+    return lines
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--run", default=str(RESULTS / "single-oracle"))
     ap.add_argument("--geometric", default=str(RESULTS / "single-geometric"))
+    ap.add_argument("--clutter", default=str(RESULTS / "clutter-oracle"),
+                    help="the clutter ceiling run (its section is left out when the run is absent)")
     args = ap.parse_args(argv)
     run = Path(args.run)
     trials = run / "trials.jsonl"
@@ -129,6 +177,8 @@ def main(argv: list[str] | None = None) -> int:
         gone = {k: v for k, v in screen["objects"].items() if not v["lifted"]}
         lines += ["", f"## Left out because no grasp lifts them (rule 5, `{screen['command']}`)", ""]
         lines += [f"- {k}: {v['reason']}" for k, v in sorted(gone.items())] or ["- none"]
+    if (Path(args.clutter) / "trials.jsonl").is_file():
+        lines += clutter_section(Path(args.clutter))
     OUT.write_text("\n".join(lines) + "\n")
     print(f"wrote {OUT}: {ok}/{n}")
     return 0
