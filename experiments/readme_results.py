@@ -27,6 +27,7 @@ SINGLE = [("ceiling oracle (physics-verified)", "single-oracle"),
           ("ceiling oracle, another seed (`--seed 1`)", "single-oracle-seed1"), ("geometric oracle", "single-geometric"),
           ("EDINet-RGBD", "single-edinet-ycb50"), ("EDINet-RGBD", "single-edinet"), ("EDINet-RGBD, perfect depth", "single-edinet-perfect"),
           ("EDINet-RGBD, fixed width", "single-edinet-fixed-ycb50"), ("EDINet-RGBD, fixed width", "single-edinet-fixed"),
+          ("GG-CNN-D", "single-ggcnn-ycb50"), ("GR-ConvNet-RGBD", "single-grconvnet-ycb50"),
           ("GG-CNN-D", "single-ggcnn"), ("GR-ConvNet-RGBD", "single-grconvnet"),
           ("ceiling oracle (physics-verified)", "single-oracle-household50"),
           ("geometric oracle", "single-geometric-household50"),
@@ -36,12 +37,14 @@ CLUTTER = [("ceiling oracle (physics-verified)", "clutter-oracle"), ("geometric 
            ("EDINet-RGBD", "clutter-edinet-ycb50"), ("EDINet-RGBD, fixed width", "clutter-edinet-fixed-ycb50"),
            ("EDINet-RGBD, failed grasps suppressed (`--suppress-failed`)", "clutter-edinet-suppress-ycb50"),
            ("EDINet-RGBD", "clutter-edinet"), ("EDINet-RGBD, fixed width", "clutter-edinet-fixed"),
+           ("GG-CNN-D", "clutter-ggcnn-ycb50"), ("GR-ConvNet-RGBD", "clutter-grconvnet-ycb50"),
            ("GG-CNN-D", "clutter-ggcnn"), ("GR-ConvNet-RGBD", "clutter-grconvnet"),
            ("geometric oracle", "clutter-geometric-household50"),
            ("geometric oracle, fixed width", "clutter-geometric-fixed-household50"),
            ("example depth heuristic", "clutter-depth-blob")]
 MU = [("ceiling oracle", "mu-sweep-oracle"), ("geometric oracle", "mu-sweep-geometric"),
-      ("EDINet-RGBD", "mu-sweep-edinet-ycb50"), ("EDINet-RGBD", "mu-sweep-edinet"), ("GG-CNN-D", "mu-sweep-ggcnn"), ("GR-ConvNet-RGBD", "mu-sweep-grconvnet"),
+      ("EDINet-RGBD", "mu-sweep-edinet-ycb50"), ("GG-CNN-D", "mu-sweep-ggcnn-ycb50"),
+      ("GR-ConvNet-RGBD", "mu-sweep-grconvnet-ycb50"), ("EDINet-RGBD", "mu-sweep-edinet"), ("GG-CNN-D", "mu-sweep-ggcnn"), ("GR-ConvNet-RGBD", "mu-sweep-grconvnet"),
       ("geometric oracle", "mu-sweep-geometric-household50")]
 
 
