@@ -284,3 +284,21 @@ def test_dataset_generate_takes_the_benchmark_presets(tmp_path, capsys, monkeypa
     assert seen[0].noise and seen[0].depth_noise == NOISE_PRESETS["d435"]
     assert not seen[1].noise and seen[1].to_dict()["depth_noise_preset"] == "none"
     assert len(seen) == 2 and "--depth-noise must be one of" in capsys.readouterr().err
+
+
+def test_depth_scale_is_the_factor_the_observation_applies():
+    from simgrasp.camera import intrinsics_from_fovy
+    from simgrasp.observation import Observation
+
+    cam = CameraModel(intrinsics_from_fovy(45, 160, 120), np.eye(4), 160, 120)
+    obs = Observation(rgb=np.zeros((120, 160, 3), np.uint8), depth=np.full((120, 160), 0.6, np.float32), camera=cam)
+    s = SensorModel("stereo")
+    draws = []
+    for seed in range(6):
+        seen = s.observe(obs, seed).depth
+        ratio = float(np.median(seen[seen > 0] / 0.6))  # the additive noise has zero median
+        k = s.depth_scale(seed)
+        assert k is not None and abs(ratio - k) < 2e-3
+        draws.append(k)
+    assert np.std(draws) > 5e-3  # the scale differs from image to image (std 3.2 % in this preset)
+    assert SensorModel("none").depth_scale(3) is None

@@ -32,6 +32,7 @@ from simgrasp.camera import CameraModel
 from simgrasp.errors import SimgraspError
 from simgrasp.grasp.grasp import Grasp, WorldGrasp
 from simgrasp.grasp.rect import wrap_angle
+from simgrasp.grasp.table_scale import table_scale
 from simgrasp.hand import MIN_TCP_HEIGHT  # a grasp the depth puts lower is raised to it
 
 _EZ = np.array([0.0, 0.0, 1.0])
@@ -125,7 +126,9 @@ def executable(grasp: Grasp, depth_image: np.ndarray, camera: CameraModel,
     """The world grasp executed for the image grasp ``grasp`` (camera pixels), or None when there is none.
 
     None: a non-finite prediction, or no valid depth under the centre (or outside the image).
-    With ``table_z`` (the table top's height) the TCP is raised to at least
+    With ``table_z`` (the table top's height) the depth read under the grasp is first divided by the
+    image's depth scale measured against the table (:func:`simgrasp.grasp.table_scale.table_scale`;
+    exactly 1 for perfect depth), and the TCP is raised to at least
     :data:`simgrasp.hand.MIN_TCP_HEIGHT` above it: a grasp the depth puts lower would drive
     the fingertips into the table.  ``width_close`` is the detector's; the width rule
     (w_c = mu * w_o) is :func:`simgrasp.policies.base.apply_width`'s, applied after this.
@@ -133,7 +136,11 @@ def executable(grasp: Grasp, depth_image: np.ndarray, camera: CameraModel,
     if not all(np.isfinite([grasp.x, grasp.y, grasp.angle, grasp.width_open])):
         return None
     try:
-        wg = to_world(grasp, depth_image, camera)
+        d = grasp_depth(depth_image, grasp.x, grasp.y)
+        if table_z is not None:  # the depth's scale error, measured against the table (module table_scale)
+            s = table_scale(depth_image, camera, table_z)
+            d = d / s if s is not None else d
+        wg = to_world(grasp, depth_image, camera, depth=d)
     except SimgraspError:
         return None
     if table_z is not None and wg.position[2] < table_z + MIN_TCP_HEIGHT:

@@ -124,6 +124,11 @@ def occlusion_shadow(depth: np.ndarray, fx: float, baseline: float) -> np.ndarra
     return valid & (after < x_right - 1e-6)
 
 
+def draw_scale(rng: np.random.Generator, model: DepthNoise) -> float:
+    """The image's depth-scale factor (effect 1): the first draw :func:`apply_depth_noise` makes."""
+    return float(rng.gamma(model.gamma_shape, model.gamma_scale))
+
+
 def apply_depth_noise(depth: np.ndarray, rng: np.random.Generator, model: DepthNoise | None = None,
                       fx: float | None = None) -> np.ndarray:
     """A noisy copy of ``depth`` (H, W metres, float); the input is not modified.
@@ -141,7 +146,7 @@ def apply_depth_noise(depth: np.ndarray, rng: np.random.Generator, model: DepthN
 
     # Draw every random quantity unconditionally and in a fixed order, so that
     # switching one effect off (a zero parameter) does not shift the others.
-    scale = rng.gamma(m.gamma_shape, m.gamma_scale)
+    scale = draw_scale(rng, m)
     field = _lowres_field(rng, shape, m.corr_px)
     if m.disparity_rms_px > 0:
         if m.depth_focal_px <= 0 or m.baseline <= 0:

@@ -18,7 +18,7 @@ import numpy as np
 from simgrasp.errors import SimgraspError
 from simgrasp.runner import derive_seed
 from simgrasp.sensors.calibration import as_told, calibration_error, told_camera
-from simgrasp.sensors.depth_noise import DepthNoise, apply_depth_noise
+from simgrasp.sensors.depth_noise import DepthNoise, apply_depth_noise, draw_scale
 from simgrasp.sensors.presets import CAMERA_PRESETS, NOISE_PRESETS, TRAINING_NOISE, CameraPreset
 
 # The simulator is imported inside make_cell: the CLI's sensor options import this package at start-up.
@@ -115,6 +115,12 @@ class SensorModel:
             D = calibration_error(self.extrinsics_error_mm, self.extrinsics_error_deg, rng)
             changes["camera"] = told_camera(obs.camera, D)
         return replace(obs, **changes) if changes else obs
+
+    def depth_scale(self, seed: int) -> float | None:
+        """The depth-scale factor :meth:`observe` applies for ``seed`` (None without depth noise)."""
+        if self.noise is None:
+            return None
+        return draw_scale(np.random.default_rng(derive_seed(seed, "depth-noise")), self.noise)
 
     def ground_truth_grasps(self, grasps: list, true_camera: Any, seen: Any, min_z: float | None = None) -> list:
         """Grasps a ground-truth policy planned in the true world, as seen through the told camera."""
