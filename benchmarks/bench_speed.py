@@ -87,6 +87,11 @@ def dataset_stats(out: Path, r: dict, scenes: int) -> dict:
     size = sum(p.stat().st_size for p in out.rglob("*") if p.is_file())
     r.update(scenes=scenes, scenes_per_min=round(60.0 * scenes / r["wall_s"], 2),
              bytes_per_scene=int(size / scenes))
+    try:  # physics-tried candidates: the work a scene costs (the issue-14 generator tries 128, 77ee984 32)
+        tried = json.loads((out / "manifest.json").read_text())["totals"]["candidates_verified"]
+        r.update(candidates_verified=int(tried), candidates_per_min=round(60.0 * tried / r["wall_s"], 1))
+    except (OSError, KeyError, ValueError):
+        pass
     return r
 
 
@@ -148,6 +153,10 @@ def report(res: dict) -> str:
             detail = (f"{old['scenes_per_min']} vs {new['scenes_per_min']} scenes/min; "
                       f"{old['bytes_per_scene'] / 1e6:.2f} vs {new['bytes_per_scene'] / 1e6:.2f} MB/scene "
                       f"(target <= 1 MB: {'met' if new['bytes_per_scene'] <= 1e6 else 'NOT met'})")
+            if "candidates_per_min" in old and "candidates_per_min" in new:
+                detail += (f"; physics-tried candidates {old['candidates_verified']} vs {new['candidates_verified']}"
+                           f" ({old['candidates_per_min']} vs {new['candidates_per_min']} per min, ratio "
+                           f"{new['candidates_per_min'] / max(old['candidates_per_min'], 1e-9):.2f})")
         else:
             ratio = new["wall_s"] / old["wall_s"]
             detail = f"`{old['headline'][:60]}` vs `{new['headline'][:60]}`"
