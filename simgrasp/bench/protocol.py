@@ -84,7 +84,7 @@ def execute(run: RunConfig, specs: list[TrialSpec], fn: Callable[[TrialSpec], di
     kept, todo = len(kept_ids), len(specs) - len(kept_ids)
     if kept:
         print(f"resuming {out_dir}: kept {kept} of {len(specs)} trials, {todo} to run", file=sys.stderr)
-    times = [float(done[i]["wall_time"]) for i in sorted(kept_ids) if "wall_time" in done[i]]
+    times = [float(t) for i in sorted(kept_ids) if isinstance(t := done[i].get("wall_time"), int | float)]
     line = plan(run.protocol, todo, opts.workers, run.policy.kind, times)
     if line:
         print(line, file=sys.stderr)
