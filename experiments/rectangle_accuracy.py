@@ -86,6 +86,19 @@ def _row(label: str, res, note: str = "", width: bool = False) -> str:
     return f"| {label}{note} | {SPLIT_LABEL[res.split]} | {res.n_images} |{cells}"
 
 
+#: Issue 14's target for EDINet-RGBD, object-wise at Jaccard 0.25 (%).
+GOAL_OW = 92.0
+
+
+def candidates_per_scene(data: str) -> str:
+    """Physics-tried candidates per scene of the dataset (its manifest's config), or '?'."""
+    try:
+        c = json.loads((Path(data) / "manifest.json").read_text())["config"]
+        return str(c.get("candidates_per_scene") or (c.get("candidates") or {}).get("per_scene") or "?")
+    except (OSError, KeyError, ValueError):
+        return "?"
+
+
 def _epochs(prov: dict):
     """The epochs a run was to train: stored since the sample budget (issue 14), else its --epochs."""
     return prov.get("planned_epochs") or prov.get("train_config", {}).get("epochs")
@@ -244,12 +257,15 @@ def main(argv: list[str] | None = None) -> int:
         m = e["res"].failure_modes()
         out.append(f"| {e['label']} | {SPLIT_LABEL[e['res'].split]} | {e['res'].n_images} | {sum(m.values())} | "
                    f"{m['wrong_angle']} | {m['low_overlap']} | {m['elsewhere']} |")
-    out += ["", "## Against the goal (EDINet-RGBD >= 95% object-wise at 0.25, above both baselines)", ""]
+    out += ["", f"## Against the goal (issue 14: EDINet-RGBD >= {GOAL_OW:g}% object-wise at 0.25, width-aware "
+            "accuracy beside it, above both baselines)", ""]
     ow = {e["label"]: e["res"] for e in scored if SPLIT_LABEL[e["res"].split] == "OW" and e["shipped"]}
     if "EDINet-RGBD" in ow:
         ed = 100 * ow["EDINet-RGBD"].accuracy[0.25]
-        out.append(f"- EDINet-RGBD: {ed:.1f}%, {'meets' if ed >= 95 else 'short of'} the 95% goal"
-                   + ("" if ed >= 95 else f" by {95 - ed:.1f} points") + ".")
+        wa = 100 * ow["EDINet-RGBD"].accuracy_width[0.25]
+        out.append(f"- EDINet-RGBD: {ed:.1f}%, {'meets' if ed >= GOAL_OW else 'short of'} the {GOAL_OW:g}% goal"
+                   + ("" if ed >= GOAL_OW else f" by {GOAL_OW - ed:.1f} points")
+                   + f"; width-aware {wa:.1f}%.")
         for base in ("GG-CNN-D (as published)", "GR-ConvNet-RGBD"):
             if base in ow:
                 b = 100 * ow[base].accuracy[0.25]
@@ -267,7 +283,7 @@ def main(argv: list[str] | None = None) -> int:
             "an angle: worse on the validation fold, not adopted.",
             "", "Not tried for want of CPU time: more scenes (the generator resumes: `--scenes 3000` extends the "
             "set, but changes the object-wise split and needs retraining), denser yaw sampling per grasp point "
-            "(the 'wrong angle' misses), longer training (validation accuracy was still rising at epoch 12).",
+            "(the 'wrong angle' misses), longer training than the sample budget (epochs in the weak points below).",
             "", "## The paper's, on Cornell (tables 2 and 3)", "", f"| model | split | |{th}", sep]
     for label, d in PAPER_CORNELL.items():
         for split, vals in d.items():
@@ -282,7 +298,8 @@ def main(argv: list[str] | None = None) -> int:
             + ", ".join(f"{_epochs(c['ck'].provenance)} epochs ({label})" for label, c in cards.items()
                         if c["ck"] is not None)
             + " (the paper: Cornell/Jacquard, 110 epochs on a GPU).",
-            "- Labels are sparse: each scene has 32 sampled candidates, of which the physics keeps the ones that "
+            f"- Labels are sparse: each scene has {candidates_per_scene(args.data)} sampled candidates, of which "
+            "the physics keeps the ones that "
             "lift. A spot graspable at every yaw is labelled at a few yaws only, so a sound grasp at another "
             "yaw is scored as a miss (the 'wrong angle' column), and GG-CNN-style targets average the "
             "labelled angles of overlapping rectangles. The simulated benchmark (`simgrasp bench`) judges "
