@@ -45,8 +45,9 @@ def _read(run: Path, name: str, rev: str | None) -> str:
     return out.stdout
 
 
-def split(run: Path, rev: str | None = None) -> tuple[list[tuple[int, int]], str, str, str]:
-    """Per bin (successes, trials); the policy; the depth model; the set (of the run at ``rev``, or on disk)."""
+def split(run: Path, rev: str | None, trials: str) -> tuple[list[tuple[int, int]], str, str, str]:
+    """Per bin (successes, trials); the policy; the depth model; the set (of the run at ``rev``, or on disk;
+    ``trials``: its trials.jsonl text)."""
     cfg = json.loads(_read(run, "config.json", rev))["run"]
     sensor = SensorModel.from_dict(cfg.get("sensor"))
     note = sensor.depth_noise
@@ -56,7 +57,7 @@ def split(run: Path, rev: str | None = None) -> tuple[list[tuple[int, int]], str
     if (cfg.get("policy") or {}).get("kind") in ("ceiling", "geometric", "oracle"):
         note += " (placebo: reads the ground truth)"
     counts = [[0, 0] for _ in BINS]
-    for line in _read(run, "trials.jsonl", rev).splitlines():
+    for line in trials.splitlines():
         if not line.strip():
             continue
         rec = json.loads(line)
@@ -87,14 +88,15 @@ def main(argv: list[str] | None = None) -> int:
         run = RESULTS / name
         if not (run / "trials.jsonl").is_file():
             continue
-        revs = [None] + ([args.before] if args.before else [])
-        for rev in revs:
+        now = _read(run, "trials.jsonl", None)
+        for rev in [None] + ([args.before] if args.before else []):
             try:
-                counts, policy, note, objects = split(run, rev)
+                trials = now if rev is None else _read(run, "trials.jsonl", rev)
             except FileNotFoundError:
                 continue
-            if rev is not None and _read(run, "trials.jsonl", rev) == _read(run, "trials.jsonl", None):
+            if rev is not None and trials == now:
                 continue  # the same run then and now
+            counts, policy, note, objects = split(run, rev, trials)
             cells = [f"{s}/{n} ({100 * s / n:.0f} %)" if n else "" for s, n in counts]
             tot = f"{sum(c[0] for c in counts)}/{sum(c[1] for c in counts)}"
             label = name if rev is None else f"{name} at `{rev}` (before)"

@@ -18,6 +18,7 @@ import json
 import sys
 from collections import Counter, defaultdict
 from pathlib import Path
+from statistics import median_high
 
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
@@ -46,11 +47,6 @@ def per_object(path: Path) -> dict[str, dict]:
     return rows
 
 
-def _median(xs: list[float]) -> float:
-    xs = sorted(xs)
-    return xs[len(xs) // 2] if xs else float("nan")
-
-
 def shortfall(rows: dict[str, dict], screen: dict, mu: float | None) -> list[str]:
     """Why each object below 10/10 falls short, from the physics of its trials and the set's screen."""
     from simgrasp.objects.library import load_object_set  # lazy: loads the set's cards
@@ -74,10 +70,10 @@ def shortfall(rows: dict[str, dict], screen: dict, mu: float | None) -> list[str
         card = cards.get(name)
         mat = card.material if card else None
         ys = getattr(mat, "yield_strain", None)
-        strain = _median([float(x.get("max_strain") or 0.0) for x in recs])
-        squeeze = _median([float((x.get("extra") or {}).get("squeeze_at_close") or 0.0) for x in recs])
-        rise = _median([1000 * float((x.get("extra") or {}).get("max_rise") or 0.0) for x in recs])
-        width = _median([1000 * float(x.get("object_width") or 0.0) for x in recs])
+        strain = median_high([float(x.get("max_strain") or 0.0) for x in recs])
+        squeeze = median_high([float((x.get("extra") or {}).get("squeeze_at_close") or 0.0) for x in recs])
+        rise = median_high([1000 * float((x.get("extra") or {}).get("max_rise") or 0.0) for x in recs])
+        width = median_high([1000 * float(x.get("object_width") or 0.0) for x in recs])
         tried = ", ".join(f"{k} {v}" for k, v in r["tried"].most_common())
         sc = (screen.get("objects") or {}).get(name) or {}
         lifted = sorted({t["mu"] for t in sc.get("tries", []) if (t.get("outcomes") or {}).get("success")})
@@ -90,15 +86,12 @@ def shortfall(rows: dict[str, dict], screen: dict, mu: float | None) -> list[str
 
 def clutter_section(run: Path) -> list[str]:
     """The clutter ceiling: rates, and what the verification knew before each failed attempt."""
-    from simgrasp.bench.summary import episode_row  # the report's own per-episode rules
-
     eps = [json.loads(x) for x in (run / "trials.jsonl").read_text().splitlines() if x.strip()]
-    rows = [episode_row(e) for e in eps]
-    tot = {k: sum(r[k] for r in rows) for k in ("attempts", "successes", "removed", "n_objects", "n_start")}
+    tot = json.loads((run / "summary.json").read_text())["total"]  # the run's own summary (bench report)
     att = [a for e in eps for a in e.get("attempt_log", [])]
     verified = [a for a in att if ((a.get("plan_info") or {}).get("verified_success") or 0) > 0]
     unverified = [a for a in att if a not in verified]
-    ends = Counter(r["end_reason"] for r in rows)
+    ends = tot["end_reasons"]
     left: Counter = Counter()
     for e in eps:
         left.update(e.get("remaining") or [])

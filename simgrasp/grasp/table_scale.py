@@ -57,11 +57,10 @@ _LAST: list = []
 
 def table_scale(depth: np.ndarray, camera: CameraModel, table_z: float) -> float | None:
     """Measured / expected depth of the table in ``depth`` (1.0 exactly when within ``EXACT``), or None."""
-    key = (id(depth), id(camera), float(table_z))
-    if _LAST and _LAST[0] == key and _LAST[1] is depth and _LAST[2] is camera:
+    if _LAST and _LAST[0] is depth and _LAST[1] is camera and _LAST[2] == table_z:
         return _LAST[3]
     s = _estimate(np.asarray(depth), camera, table_z)
-    _LAST[:] = [key, depth, camera, s]
+    _LAST[:] = [depth, camera, table_z, s]
     return s
 
 
