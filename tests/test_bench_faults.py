@@ -9,6 +9,7 @@ import json
 import os
 import shutil
 import signal
+import subprocess
 import sys
 import textwrap
 import time
@@ -387,3 +388,31 @@ def test_default_time_limit_fits_the_protocol(monkeypatch, tmp_path, protocol, e
     with pytest.raises(SystemExit):
         main(["bench", protocol, "--policy", "geometric", "--set", "primitives", "--out", str(tmp_path / "r")])
     assert seen["timeout"] == getattr(limits, expected)
+
+
+def _git(repo, *args):
+    subprocess.run(["git", "-C", str(repo), "-c", "user.email=t@t", "-c", "user.name=t", *args], check=True,
+                   capture_output=True)
+
+
+def test_exported_reports_do_not_make_the_commit_dirty(tmp_path, monkeypatch):
+    """A run exported into experiments/results (and the README regenerated from it) changes no code: the next
+    run from the same checkout must still carry the clean commit, or it refuses to resume its own folder."""
+    import simgrasp
+    from simgrasp.bench import identity
+
+    repo = tmp_path / "repo"
+    for rel in ("simgrasp/rules.py", "README.md", "experiments/results/a/summary.json", "models/curves/m.json"):
+        (repo / rel).parent.mkdir(parents=True, exist_ok=True)
+        (repo / rel).write_text("0\n")
+    _git(repo, "init", "-q")
+    _git(repo, "add", "-A")
+    _git(repo, "commit", "-q", "-m", "x")
+    monkeypatch.setattr(simgrasp, "ROOT", repo)
+    clean = identity.git_commit()
+    assert clean and not clean.endswith("-dirty")
+    for rel in ("README.md", "experiments/results/a/summary.json", "models/curves/m.json"):
+        (repo / rel).write_text("1\n")
+    assert identity.git_commit() == clean
+    (repo / "simgrasp/rules.py").write_text("1\n")
+    assert identity.git_commit() == clean + "-dirty"

@@ -89,14 +89,22 @@ def folder_digest(folder: Path) -> str:
     return h.hexdigest()
 
 
+#: Tracked files the benchmark's own exporters write (experiments/bench_results.py, the README and report
+#: generators, experiments/rectangle_accuracy.py's curves): they change no result, so a checkout whose only
+#: changes are these is not ``-dirty`` (else every run after the first export refused to resume its folder).
+GENERATED_PATHSPECS = (":(exclude,glob)**/*.md", ":(exclude)experiments/results", ":(exclude)models/curves",
+                       ":(exclude)experiments/rectangle_accuracy.json")
+
+
 def git_commit() -> str | None:
-    """The checkout's commit (with ``-dirty`` when tracked files changed), or None outside git."""
+    """The checkout's commit (with ``-dirty`` when tracked files other than generated reports changed:
+    :data:`GENERATED_PATHSPECS`), or None outside git."""
     try:
         rev = subprocess.run(["git", "rev-parse", "HEAD"], cwd=simgrasp.ROOT, capture_output=True, text=True, timeout=10)
         if rev.returncode != 0:
             return None
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=simgrasp.ROOT,
-                               capture_output=True, text=True, timeout=10)
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--", ".",
+                                *GENERATED_PATHSPECS], cwd=simgrasp.ROOT, capture_output=True, text=True, timeout=10)
         return rev.stdout.strip() + ("-dirty" if dirty.stdout.strip() else "")
     except (OSError, subprocess.SubprocessError):
         return None
