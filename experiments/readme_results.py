@@ -80,6 +80,34 @@ def _physics(cfg: dict) -> str:
     return f"{force:g} N, flex" if force is not None else "**old: 1750 N/m, rigid**"
 
 
+_SHIPPED: dict[str, dict] | None = None
+
+
+def _shipped() -> dict[str, dict]:
+    """sha256 -> provenance of each shipped checkpoint (models/*.pt, models/iw/*.pt)."""
+    global _SHIPPED
+    if _SHIPPED is None:
+        import hashlib
+
+        from simgrasp.nets.checkpoint import load_checkpoint
+        _SHIPPED = {hashlib.sha256(f.read_bytes()).hexdigest(): dict(load_checkpoint(f).provenance or {}, file=f.name)
+                    for f in sorted((ROOT / "models").rglob("*.pt"))}
+    return _SHIPPED
+
+
+def _model(cfg: dict) -> str:
+    """For a network's run, which checkpoint answered: the shipped one's training data and selected epoch
+    (so a row of a model not yet retrained says so), or that it was an earlier checkpoint."""
+    sha = (cfg.get("identity") or {}).get("checkpoint_sha256")
+    if not sha:
+        return ""
+    prov = _shipped().get(sha)
+    if prov is None:
+        return " *(an earlier checkpoint)*"
+    data = Path(str(prov.get("dataset") or "?")).name
+    return f" *({data}, epoch {prov['epochs']})*" if prov.get("epochs") else f" *({data})*"
+
+
 def _rows(runs: list[tuple[str, str]], cells, n_cells: int, depth: bool = False) -> list[str]:
     """One table row per run: label, set, physics, [depth,] the ``n_cells`` result cells ``cells(total)``,
     date and command."""
@@ -90,7 +118,8 @@ def _rows(runs: list[tuple[str, str]], cells, n_cells: int, depth: bool = False)
             out.append(f"| {label} | not run yet |" + " |" * (1 + depth + n_cells + 1) + f" {_cmd(name)} |")
         else:
             d = f"{_depth(c)} | " if depth else ""
-            out.append(f"| {label} | {_set(c)} | {_physics(c)} | {d}{cells(s['total'])} | {_date(c)} | {_cmd(name)} |")
+            out.append(f"| {label}{_model(c)} | {_set(c)} | {_physics(c)} | {d}{cells(s['total'])} | {_date(c)} | "
+                       f"{_cmd(name)} |")
     return out
 
 
@@ -134,7 +163,7 @@ def block() -> str:
         out += [""]
     out += ["**Single objects** (50 objects x 10 seeded poses = 500 trials, mu 0.4; paper table 5: EDINet 97.2 % "
             "on a real robot; *set*: ycb50 (the default, real YCB scans) or household50; the networks are "
-            "re-run on ycb50 as they are retrained (issue 14; EDINet-RGBD so far); *depth*: the sensor model the policy saw, `stereo` = the "
+            "re-run as they are retrained (issue 14), and each network's row names the data and epoch of the checkpoint that ran it; *depth*: the sensor model the policy saw, `stereo` = the "
             "training data's noise; per-object ceiling: `experiments/ycb50/ceiling.md`):", "",
             "| policy | set | physics | depth | success | damage | drop | IK failure | date (UTC) | command |",
             "|---|---|---|---|---|---|---|---|---|---|"]
@@ -161,7 +190,7 @@ def block() -> str:
         mus = s["mus"]
         cells = " | ".join(f"{100 * s['per_mu'][str(m)]['success_rate']:.0f} / "
                            f"{100 * s['per_mu'][str(m)]['damage'] / s['per_mu'][str(m)]['trials']:.0f}" for m in mus)
-        rows.append(f"| {label} | {_set(c)} | {_physics(c)} | {cells} | {_date(c)} | {_cmd(name)} |")
+        rows.append(f"| {label}{_model(c)} | {_set(c)} | {_physics(c)} | {cells} | {_date(c)} | {_cmd(name)} |")
     if mus:
         out += ["| policy | set | physics | " + " | ".join(f"mu {m}" for m in mus) + " | date (UTC) | command |",
                 "|---|---|---|" + "---|" * (len(mus) + 2)]
