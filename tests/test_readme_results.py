@@ -1,0 +1,27 @@
+"""The README's results block says which checkpoint made each network row."""
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _module():
+    spec = importlib.util.spec_from_file_location("readme_results", ROOT / "experiments" / "readme_results.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_a_network_row_names_its_checkpoint():
+    rr = _module()
+    shipped = ROOT / "models" / "edinet_rgbd.pt"
+    sha = hashlib.sha256(shipped.read_bytes()).hexdigest()
+    note = rr._model({"identity": {"checkpoint_sha256": sha}})
+    from simgrasp.nets.checkpoint import load_checkpoint
+    prov = load_checkpoint(shipped).provenance
+    assert Path(prov["dataset"]).name in note and f"epoch {prov['epochs']}" in note
+    assert rr._model({"identity": {"checkpoint_sha256": "0" * 64}}) == " *(an earlier checkpoint)*"
+    assert rr._model({"identity": {"checkpoint_sha256": None}}) == ""  # the oracles run no network
