@@ -9,18 +9,26 @@ the opening and closing differ (adaptive: the network's w_o and w_c = mu w_o; fi
 record: for an adaptive failure that fixed width lifts, *opening too narrow* (w_o at most the
 object's width along the executed jaw line: a finger lands on it), *closing too wide* (w_c at
 least that width: the fingers stop at w_c with no squeeze), or *other*; and the converse for an
-adaptive success that fixed width fails (damage, drop, or other).  Writes
-``experiments/results/width_vs_fixed.md`` from the committed trials.jsonl files.
+adaptive success that fixed width fails (damage, drop, or other).  A second table sets the network's own
+opening (before the hand's clip) beside what the label rule (:func:`simgrasp.datagen.labels.opening_for`,
+the rule the training labels were made with) gives for the object's width along the executed jaw line,
+by width bin.  Writes ``experiments/results/width_vs_fixed.md`` from the committed trials.jsonl files.
 """
 from __future__ import annotations
 
 import argparse
 import json
+import statistics
 import sys
 from collections import Counter, defaultdict
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+from simgrasp.datagen.labels import opening_for  # noqa: E402
+
+#: Bins (m) of the object's width along the executed jaw line for the opening table.
+WIDTH_BINS = (0.0, 0.02, 0.04, 0.06, 0.07, 0.08, float("inf"))
 RESULTS = ROOT / "experiments" / "results"
 
 
@@ -58,6 +66,30 @@ def fixed_loss(r: dict) -> str:
     if r.get("collision") or r.get("table_contact"):
         return "collision"
     return "other (slip, miss)"
+
+
+def opening_table(records: list[dict]) -> list[str]:
+    """Median network opening (w_o before the clip) against the label rule's, per bin of the width along the
+    executed jaw line, with the share of trials whose opening is at most that width (a finger lands on it)."""
+    rows = []
+    for lo, hi in zip(WIDTH_BINS[:-1], WIDTH_BINS[1:]):
+        sel = [r for r in records if r.get("w_o_raw") is not None and r.get("object_width")
+               and lo <= r["object_width"] < hi]
+        if not sel:
+            continue
+        pred = statistics.median(r["w_o_raw"] for r in sel)
+        rule = statistics.median(opening_for(r["object_width"]) for r in sel)
+        narrow = sum(r["w_o_raw"] <= r["object_width"] for r in sel)
+        ok = sum(bool(r.get("success")) for r in sel)
+        span = f"{1e3 * lo:.0f}-{1e3 * hi:.0f} mm" if hi != float("inf") else f">= {1e3 * lo:.0f} mm"
+        rows.append(f"| {span} | {len(sel)} | {1e3 * pred:.1f} | {1e3 * rule:.1f} | {narrow} | {ok} |")
+    return ["", "## The network's opening against the label rule", "",
+            "Per bin of the object's width along the executed jaw line (adaptive run): the median opening the "
+            "network proposed (before the hand's 80 mm clip), the median the label rule gives for that width "
+            "(W + 2 min(10 mm, 0.25 W), at most 80 mm: what the training labels ask), the trials whose proposed "
+            "opening is at most the width, and the successes.", "",
+            "| width along the jaw line | trials | network w_o, median (mm) | label rule, median (mm) | "
+            "w_o <= width | successes |", "|---|---|---|---|---|---|", *rows]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -105,6 +137,7 @@ def main(argv: list[str] | None = None) -> int:
         lines.append(f"| {name} | {o['n']} | {o['ad']} | {o['fx']} | "
                      + (", ".join(f"{k} {v}" for k, v in o["why_ad"].most_common()) or "-") + " | "
                      + (", ".join(f"{k} {v}" for k, v in o["why_fx"].most_common()) or "-") + " |")
+    lines += opening_table([ad[t] for t in sorted(ad)])
     Path(a.out).write_text("\n".join(lines) + "\n")
     print(a.out)
     return 0
