@@ -149,8 +149,9 @@ def main() -> int:
     doc = table(folder_of)
     doc["generated"] = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M")
     doc["machine"] = f"{platform.node()}, {os.cpu_count()} CPUs"
-    command = "python experiments/sensor_robustness.py --workers " + str(a.workers) + (
-        f" --trials {a.trials}" if a.trials else "")
+    # the command that wrote this table: --report-only tabulates committed runs (each row names its run and date)
+    command = "python experiments/sensor_robustness.py " + ("--report-only" if a.report_only else (
+        f"--workers {a.workers}" + (f" --trials {a.trials}" if a.trials else "")))
     doc["command"] = command
     dest = check or results
     (dest / "sensor_robustness.md").write_text(markdown(doc, command))
