@@ -11,6 +11,8 @@ figure in that block is typed by hand.
 """
 from __future__ import annotations
 
+import functools
+import hashlib
 import json
 import sys
 from pathlib import Path
@@ -80,19 +82,12 @@ def _physics(cfg: dict) -> str:
     return f"{force:g} N, flex" if force is not None else "**old: 1750 N/m, rigid**"
 
 
-_SHIPPED: dict[str, dict] | None = None
-
-
+@functools.cache
 def _shipped() -> dict[str, dict]:
-    """sha256 -> provenance of each shipped checkpoint (models/*.pt, models/iw/*.pt)."""
-    global _SHIPPED
-    if _SHIPPED is None:
-        import hashlib
-
-        from simgrasp.nets.checkpoint import load_checkpoint
-        _SHIPPED = {hashlib.sha256(f.read_bytes()).hexdigest(): dict(load_checkpoint(f).provenance or {}, file=f.name)
-                    for f in sorted((ROOT / "models").rglob("*.pt"))}
-    return _SHIPPED
+    """sha256 -> provenance of each shipped checkpoint (models/*.pt, models/iw/*.pt), read once."""
+    from simgrasp.nets.checkpoint import load_checkpoint
+    return {hashlib.sha256(f.read_bytes()).hexdigest(): dict(load_checkpoint(f).provenance or {})
+            for f in sorted((ROOT / "models").rglob("*.pt"))}
 
 
 def _model(cfg: dict) -> str:

@@ -20,6 +20,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from simgrasp.data import dataset_manifest  # noqa: E402
 from simgrasp.datagen.sgt import sgt_checkpoint  # noqa: E402
 from simgrasp.errors import SimgraspError  # noqa: E402
 from simgrasp.grasp.metric import THRESHOLDS  # noqa: E402
@@ -72,10 +73,10 @@ def dataset_command(manifest: dict | None, folder: str) -> str:
 
 def _training_objects(data: str) -> str:
     """The dataset's object source, from its manifest."""
-    try:
-        src = json.loads((Path(data) / "manifest.json").read_text())["config"].get("objects", "procedural")
-    except (OSError, ValueError, KeyError):
+    man = dataset_manifest(Path(data))
+    if not man or not isinstance(man.get("config"), dict):
         return "objects not recorded"
+    src = man["config"].get("objects", "procedural")
     return {"procedural": "procedural objects", "random_urdfs": "pybullet_data's random_urdfs meshes",
             "both": "procedural objects and pybullet_data's random_urdfs meshes"}.get(src, f"objects: {src}")
 
@@ -92,11 +93,8 @@ GOAL_OW = 92.0
 
 def candidates_per_scene(data: str) -> str:
     """Physics-tried candidates per scene of the dataset (its manifest's config), or '?'."""
-    try:
-        c = json.loads((Path(data) / "manifest.json").read_text())["config"]
-        return str(c.get("candidates_per_scene") or (c.get("candidates") or {}).get("per_scene") or "?")
-    except (OSError, KeyError, ValueError):
-        return "?"
+    cfg = (dataset_manifest(Path(data)) or {}).get("config")
+    return str(cfg.get("candidates_per_scene", "?")) if isinstance(cfg, dict) else "?"
 
 
 def _epochs(prov: dict):

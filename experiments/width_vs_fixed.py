@@ -26,6 +26,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 from simgrasp.datagen.labels import opening_for  # noqa: E402
+from simgrasp.hand import MAX_WIDTH  # noqa: E402
+from simgrasp.policies.oracle import OracleConfig  # noqa: E402
 
 #: Bins (m) of the object's width along the executed jaw line for the opening table.
 WIDTH_BINS = (0.0, 0.02, 0.04, 0.06, 0.07, 0.08, float("inf"))
@@ -83,11 +85,12 @@ def opening_table(records: list[dict]) -> list[str]:
         ok = sum(bool(r.get("success")) for r in sel)
         span = f"{1e3 * lo:.0f}-{1e3 * hi:.0f} mm" if hi != float("inf") else f">= {1e3 * lo:.0f} mm"
         rows.append(f"| {span} | {len(sel)} | {1e3 * pred:.1f} | {1e3 * rule:.1f} | {narrow} | {ok} |")
+    rule_cfg, cap = OracleConfig(), f"{1e3 * MAX_WIDTH:g} mm"
     return ["", "## The network's opening against the label rule", "",
             "Per bin of the object's width along the executed jaw line (adaptive run): the median opening the "
-            "network proposed (before the hand's 80 mm clip), the median the label rule gives for that width "
-            "(W + 2 min(10 mm, 0.25 W), at most 80 mm: what the training labels ask), the trials whose proposed "
-            "opening is at most the width, and the successes.", "",
+            f"network proposed (before the hand's {cap} clip), the median the label rule gives for that width "
+            f"(W + 2 min({1e3 * rule_cfg.clearance:g} mm, {rule_cfg.clearance_ratio:g} W), at most {cap}: what the "
+            "training labels ask), the trials whose proposed opening is at most the width, and the successes.", "",
             "| width along the jaw line | trials | network w_o, median (mm) | label rule, median (mm) | "
             "w_o <= width | successes |", "|---|---|---|---|---|---|", *rows]
 
