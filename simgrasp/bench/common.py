@@ -24,6 +24,7 @@ from simgrasp.bench.facts import aimed_at, object_facts, snapshot
 from simgrasp.bench.pictures import save_observation
 from simgrasp.bench.record import Attempt, rounded
 from simgrasp.errors import PolicyError, SimgraspError
+from simgrasp.grasp.clearance import ClearanceConfig
 from simgrasp.grasp.grasp import WorldGrasp
 from simgrasp.grasp.world import to_image
 from simgrasp.observation import Observation, perceive, plan
@@ -121,6 +122,8 @@ def context(params: dict) -> WorkerContext:
         policy: Planner = build_policy(tc.policy, mu=tc.mu, width=tc.width)
         if tc.suppress_failed:
             policy = with_suppression(policy)
+        if tc.check_fingers:
+            policy = with_finger_check(policy)
         objects = {o.name: o for o in load_objects(tc.objects)}
         if len(_CONTEXTS) > 8:  # a mu sweep makes one per mu; never let them pile up
             _CONTEXTS.clear()
@@ -134,6 +137,16 @@ def with_suppression(policy: Planner) -> Planner:
         raise SimgraspError(f"--suppress-failed needs an image policy (a network or a detector plug-in), "
                             f"not {getattr(policy, 'name', type(policy).__name__)}")
     policy.suppress = SuppressConfig()
+    return policy
+
+
+def with_finger_check(policy: Planner) -> Planner:
+    """``policy`` trying last the grasps whose open fingers would land on the observed surface
+    (``--check-fingers``, :mod:`simgrasp.grasp.clearance`); image policies only."""
+    if not isinstance(policy, DetectorPolicy):
+        raise SimgraspError(f"--check-fingers checks an image policy's grasps on its depth image (a network or "
+                            f"a detector plug-in), not {getattr(policy, 'name', type(policy).__name__)}")
+    policy.clearance = ClearanceConfig()
     return policy
 
 

@@ -73,6 +73,9 @@ class RunConfig:
     suppress_failed: bool = False
     #: clutter with ``--sleep`` (MuJoCo island sleeping once the pile settled); recorded only when on.
     sleep: bool = False
+    #: ``--check-fingers`` (simgrasp.grasp.clearance: grasps whose fingers would land on the observed
+    #: surface are tried last); recorded only when on.
+    check_fingers: bool = False
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON of config.json ``run``."""
@@ -89,6 +92,8 @@ class RunConfig:
             d["suppress_failed"] = True
         if self.sleep:
             d["sleep"] = True
+        if self.check_fingers:
+            d["check_fingers"] = True
         return d
 
     @classmethod
@@ -107,6 +112,7 @@ class RunConfig:
             kw["mus"] = tuple(kw["mus"])
         kw["suppress_failed"] = bool(d.get("suppress_failed", False))
         kw["sleep"] = bool(d.get("sleep", False))
+        kw["check_fingers"] = bool(d.get("check_fingers", False))
         return cls(**kw)
 
     def count(self, name: str) -> int:
@@ -132,7 +138,7 @@ class RunConfig:
                             grasp_force=self.grasp_force, sensor=self.sensor, max_candidates=self.max_candidates,
                             pictures_dir=pictures_dir, picture_rate_success=self.picture_rate_success,
                             picture_rate_failure=self.picture_rate_failure, suppress_failed=self.suppress_failed,
-                            sleep=self.sleep)
+                            sleep=self.sleep, check_fingers=self.check_fingers)
 
 
 @dataclass(frozen=True)
@@ -151,6 +157,7 @@ class TrialContext:
     picture_rate_failure: float = PICTURE_RATE_FAILURE
     suppress_failed: bool = False
     sleep: bool = False
+    check_fingers: bool = False
 
     def to_dict(self) -> dict[str, Any]:
         d: dict[str, Any] = {"policy": self.policy.to_dict(), "objects": self.objects, "mu": self.mu,
@@ -162,6 +169,8 @@ class TrialContext:
             d["suppress_failed"] = True
         if self.sleep:
             d["sleep"] = True
+        if self.check_fingers:
+            d["check_fingers"] = True
         return d
 
     @classmethod
@@ -172,7 +181,7 @@ class TrialContext:
             if d.get(k) is not None:
                 kw[k] = d[k]
         return cls(policy=PolicySpec.from_dict(d["policy"]), suppress_failed=bool(d.get("suppress_failed")),
-                   sleep=bool(d.get("sleep")), **kw)
+                   sleep=bool(d.get("sleep")), check_fingers=bool(d.get("check_fingers")), **kw)
 
     def with_mu(self, mu: float) -> TrialContext:
         return replace(self, mu=mu)

@@ -80,6 +80,10 @@ def _common(p: argparse.ArgumentParser, trials_help: str | None) -> None:
     p.add_argument("--grasp-force", type=float, default=None,
                    help=f"gripper grasp force F_max in N, {GRASP_FORCE_HELP} (default {DEFAULT_GRASP_FORCE:g}, "
                         "the Franka Hand's usual)")
+    p.add_argument("--check-fingers", action="store_true",
+                   help="image policies try last the grasps whose open fingers would land on the surface the depth "
+                        "image shows (the object itself or a neighbour), as a cell's pre-grasp collision check "
+                        "would (simgrasp.grasp.clearance; recorded in config.json; off by default)")
     add_sensor_arguments(p)
     if trials_help:
         p.add_argument("--trials", type=int, default=None, help=trials_help)
@@ -263,6 +267,13 @@ def build(args: argparse.Namespace) -> BenchRun:
             run = replace(run, sleep=True)
             cmd += ["--sleep"]
             tag += "-sleep"
+    if args.check_fingers:  # only when on: the configs of runs without it stay as they were
+        if policy.kind not in ("network", "user"):
+            raise SimgraspError("--check-fingers checks grasps on the depth image: it needs an image policy (a "
+                                f"network or a detector plug-in), not {policy.name}")
+        run = replace(run, check_fingers=True)
+        cmd += ["--check-fingers"]
+        tag += "-fingers"
     if sensor.slug:
         tag += f"-{sensor.slug}"
     out = Path(args.out) if args.out else simgrasp.ROOT / "runs" / f"{proto}-{policy.slug}-{set_slug}-{width}-{tag}"

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from simgrasp.errors import PolicyError
+from simgrasp.grasp.clearance import ClearanceConfig, order_by_clearance
 from simgrasp.grasp.grasp import Grasp, WorldGrasp
 from simgrasp.grasp.world import executable
 from simgrasp.plugin import DetectorCamera, as_detector
@@ -62,14 +63,19 @@ class DetectorPolicy(Policy):
 
     ``suppress``: a :class:`~simgrasp.policies.suppress.SuppressConfig` to leave
     out the image regions of the episode's failed grasps (off by default).
+    ``clearance``: a :class:`~simgrasp.grasp.clearance.ClearanceConfig` to try the
+    grasps whose open fingers would land on the observed surface last (off by
+    default); what it found is :attr:`plan_info`.
     """
 
     def __init__(self, detect: Detect, name: str, mu: float = DEFAULT_MU, width: str = "adaptive",
-                 suppress: Any = None) -> None:
+                 suppress: Any = None, clearance: ClearanceConfig | None = None) -> None:
         super().__init__(mu=mu, width=width)
         self.detect = as_detector(detect)
         self.name = name
         self.suppress = suppress
+        self.clearance = clearance
+        self.plan_info: dict | None = None
 
     @property
     def uses_history(self) -> bool:
@@ -95,6 +101,22 @@ class DetectorPolicy(Policy):
         if failed:
             out = outside_world(out, failed, self.suppress.radius_m)
         return out
+
+    def plan(self, obs: Any, cell: Any, history: list[dict] | None = None) -> list[WorldGrasp]:
+        """The grasps with the protocol's widths; with ``clearance`` the blocked ones last.
+
+        The check runs on the executed widths (after the width rule: ``--width fixed`` opens 80 mm
+        whatever was proposed), on the observation's depth and the camera the policy is told.
+        """
+        self.plan_info = None
+        grasps = super().plan(obs, cell, history=history)
+        if self.clearance is None:
+            return grasps
+        table_z = getattr(getattr(obs, "workspace", None) or getattr(cell, "workspace", None), "table_z", None)
+        if table_z is None or not grasps:
+            return grasps
+        grasps, self.plan_info = order_by_clearance(grasps, obs.depth, obs.camera, float(table_z), self.clearance)
+        return grasps
 
 
 class BrokenPolicy(Policy):

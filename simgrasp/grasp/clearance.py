@@ -1,0 +1,150 @@
+"""Would the open fingers land on what the camera sees?  A pre-grasp check on the observed depth.
+
+A detector's Q ranks grasp positions; nothing in it says that the two open
+fingers, descending straight down at the proposed opening, will pass beside
+the object rather than land on top of it (or on a neighbour in a pile).  On
+ycb50 the shipped EDINet-RGBD executes 69 of its 500 grasps along lines 80 mm
+or wider, where no opening fits, and opens at most the object's width on 41
+more (``experiments/results/width_vs_fixed.md``).  A real cell checks that
+before it moves, as VGN rejects grasps whose hand collides with the observed
+TSDF; this is the same check on a single depth image.
+
+For each finger, its footprint when open is the rectangle the finger body
+covers seen from above: :data:`~simgrasp.hand.FINGER_THICKNESS` outward from
+the pad face at +-w_o / 2 along the jaw line, :data:`~simgrasp.hand.FINGER_WIDTH`
+across it.  Every depth pixel is back-projected to the world (the depth first
+divided by its scale measured against the table, as the grasp conversion does:
+:func:`simgrasp.grasp.world.executable`); the finger is *blocked* when at least
+:attr:`ClearanceConfig.blocked_share` of the footprint's seen area (the valid
+pixels whose point lies in it, each weighted by the area it covers) is a surface above the fingertips at the grasp
+(:data:`~simgrasp.hand.FINGERTIP_BELOW_TCP` under the TCP) and clearly above the
+table (:attr:`ClearanceConfig.table_margin`).  Pixels with no depth (stereo
+shadows, holes) say nothing and are left out.  The check reads only what the
+policy is given: the depth, the camera it is told and the table height.
+
+:func:`order_by_clearance` keeps a policy's order but moves the grasps with a
+blocked finger behind the clear ones; none is dropped, so a policy with no
+clear grasp still executes its best, as without the check.
+"""
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+
+from simgrasp.camera import CameraModel
+from simgrasp.grasp.grasp import WorldGrasp
+from simgrasp.grasp.table_scale import table_scale
+from simgrasp.hand import FINGER_THICKNESS, FINGER_WIDTH, FINGERTIP_BELOW_TCP
+
+
+@dataclass(frozen=True)
+class ClearanceConfig:
+    """The check's two thresholds: design choices stated here, not fitted to any benchmark result."""
+
+    #: A surface counts as an obstacle only this far above the table: twice the training sensor's
+    #: 5 mm per-pixel depth noise (:class:`simgrasp.sensors.depth_noise.DepthNoise` ``sigma``), so the
+    #: table's own noise under a low grasp blocks nothing (2.3 % of its pixels exceed it).
+    table_margin: float = 0.010
+    #: Share of a footprint's valid pixels above the fingertips that blocks the finger: a quarter of
+    #: the finger, so a stray edge pixel does not, and a finger a quarter on the object does.
+    blocked_share: float = 0.25
+    #: Tallest surface searched for (m above the table): bounds the image window read per finger;
+    #: taller than every object of the shipped sets (the YCB pitcher is 0.24 m).
+    max_height: float = 0.35
+
+    def to_dict(self) -> dict[str, float]:
+        return asdict(self)
+
+
+def finger_footprints(grasp: WorldGrasp) -> list[np.ndarray]:
+    """The two fingers' footprints at ``grasp``'s opening: each (4, 2) world (x, y) corners."""
+    e = np.array([np.cos(grasp.yaw), np.sin(grasp.yaw)])
+    n = np.array([-e[1], e[0]])
+    c = np.asarray(grasp.position, float)[:2]
+    h = 0.5 * max(float(grasp.width_open), 0.0)
+    out = []
+    for s in (-1.0, 1.0):
+        inner, outer = c + s * h * e, c + s * (h + FINGER_THICKNESS) * e
+        a = 0.5 * FINGER_WIDTH * n
+        out.append(np.array([inner - a, inner + a, outer + a, outer - a]))
+    return out
+
+
+def _window(corners: np.ndarray, z_lo: float, z_hi: float, camera: CameraModel, pad: int = 2
+            ) -> tuple[int, int, int, int] | None:
+    """The image box (r0, r1, c0, c1) holding the footprint's corners seen at any height in [z_lo, z_hi]."""
+    pts = np.concatenate([np.c_[corners, np.full(4, z)] for z in (z_lo, z_hi)])
+    uvz = camera.world_to_pixel(pts)
+    if (uvz[:, 2] <= 0).any():
+        return None
+    c0, r0 = np.floor(uvz[:, :2].min(axis=0)).astype(int) - pad
+    c1, r1 = np.ceil(uvz[:, :2].max(axis=0)).astype(int) + pad + 1
+    r0, c0 = max(r0, 0), max(c0, 0)
+    r1, c1 = min(r1, camera.height), min(c1, camera.width)
+    return (r0, r1, c0, c1) if r1 > r0 and c1 > c0 else None
+
+
+def blocked_shares(grasp: WorldGrasp, depth: np.ndarray, camera: CameraModel, table_z: float,
+                   cfg: ClearanceConfig = ClearanceConfig()) -> tuple[float, float]:
+    """Per finger, the share of its footprint's seen area that is an obstacle (0 where it sees none).
+
+    ``camera`` is the camera the policy is told and ``table_z`` the table top's height.
+    """
+    depth = np.asarray(depth, float)
+    s = table_scale(depth, camera, table_z)
+    z_tip = float(np.asarray(grasp.position, float)[2]) - FINGERTIP_BELOW_TCP
+    threshold = max(z_tip, table_z + cfg.table_margin)
+    e = np.array([np.cos(grasp.yaw), np.sin(grasp.yaw)])
+    n = np.array([-e[1], e[0]])
+    c = np.asarray(grasp.position, float)[:2]
+    h = 0.5 * max(float(grasp.width_open), 0.0)
+    shares = []
+    for sign, corners in zip((-1.0, 1.0), finger_footprints(grasp)):
+        box = _window(corners, z_tip, table_z + cfg.max_height, camera)
+        if box is None:
+            shares.append(0.0)
+            continue
+        r0, r1, c0, c1 = box
+        d = depth[r0:r1, c0:c1]
+        if s is not None:
+            d = d / s
+        vv, uu = np.mgrid[r0:r1, c0:c1]
+        ok = np.isfinite(d) & (d > 0)
+        if not ok.any():
+            shares.append(0.0)
+            continue
+        p = camera.pixel_to_world(uu[ok], vv[ok], d[ok])
+        rel = p[:, :2] - c
+        along = sign * (rel @ e)
+        inside = (along >= h) & (along <= h + FINGER_THICKNESS) & (np.abs(rel @ n) <= 0.5 * FINGER_WIDTH)
+        # each pixel weighted by the area it covers (depth^2 / f^2): a share of the footprint's seen
+        # area, not of its pixels, of which a nearer surface has more
+        area = d[ok][inside] ** 2
+        seen = float(area.sum())
+        shares.append(float(area[p[inside, 2] > threshold].sum()) / seen if seen > 0 else 0.0)
+    return shares[0], shares[1]
+
+
+def is_clear(grasp: WorldGrasp, depth: np.ndarray, camera: CameraModel, table_z: float,
+             cfg: ClearanceConfig = ClearanceConfig()) -> bool:
+    """Neither finger is blocked (:func:`blocked_shares` under ``cfg.blocked_share``)."""
+    return max(blocked_shares(grasp, depth, camera, table_z, cfg)) < cfg.blocked_share
+
+
+def order_by_clearance(grasps: Sequence[WorldGrasp], depth: np.ndarray, camera: CameraModel, table_z: float,
+                       cfg: ClearanceConfig = ClearanceConfig()) -> tuple[list[WorldGrasp], dict[str, Any]]:
+    """The clear grasps first, then the blocked ones, each in the given order; and what was found.
+
+    The record (for the trial's ``plan_info``): per grasp, in the given order, the larger of its
+    fingers' blocked shares (rounded), how many were blocked, and ``order``: the 0-based given
+    positions in the returned order (the executed grasp's ``rank`` counts in the returned list).
+    """
+    shares = [max(blocked_shares(g, depth, camera, table_z, cfg)) for g in grasps]
+    order = [i for i, b in enumerate(shares) if b < cfg.blocked_share]
+    order += [i for i, b in enumerate(shares) if b >= cfg.blocked_share]
+    info = {"finger_blocked_share": [round(b, 3) for b in shares],
+            "fingers_blocked": sum(b >= cfg.blocked_share for b in shares), "order": order}
+    return [grasps[i] for i in order], info

@@ -1,0 +1,171 @@
+"""The finger-clearance check (simgrasp.grasp.clearance) on depth images with known answers."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from simgrasp.camera import CameraModel
+from simgrasp.grasp.clearance import ClearanceConfig, blocked_shares, finger_footprints, is_clear, order_by_clearance
+from simgrasp.grasp.grasp import Grasp, WorldGrasp
+from simgrasp.hand import FINGER_THICKNESS, FINGERTIP_BELOW_TCP
+from simgrasp.observation import Observation
+from simgrasp.policies.image import DetectorPolicy
+from simgrasp.scene import Workspace
+
+CAM_H = 0.7  # camera height above the table (z = 0), looking straight down
+
+
+def top_down_camera() -> CameraModel:
+    K = np.array([[600.0, 0.0, 319.5], [0.0, 600.0, 239.5], [0.0, 0.0, 1.0]])
+    T = np.eye(4)
+    T[:3, :3] = np.diag([1.0, -1.0, -1.0])  # OpenCV x = world x, y = -world y, z = -world z
+    T[:3, 3] = [0.0, 0.0, CAM_H]
+    return CameraModel(K, T, 640, 480)
+
+
+def render(cam: CameraModel, boxes: list[tuple[float, float, float, float, float]]) -> np.ndarray:
+    """Exact depth of axis-aligned boxes (x0, x1, y0, y1, height) standing on the table z = 0."""
+    vv, uu = np.mgrid[0:cam.height, 0:cam.width].astype(float)
+    depth = np.full((cam.height, cam.width), CAM_H)
+    for x0, x1, y0, y1, h in sorted(boxes, key=lambda b: b[4]):  # taller boxes drawn last (nearer)
+        p = cam.pixel_to_world(uu, vv, np.full_like(uu, CAM_H - h))
+        on = (p[..., 0] >= x0) & (p[..., 0] <= x1) & (p[..., 1] >= y0) & (p[..., 1] <= y1)
+        depth[on] = np.minimum(depth[on], CAM_H - h)
+    return depth
+
+
+def grasp(width: float, z: float, yaw: float = 0.0, x: float = 0.0) -> WorldGrasp:
+    return WorldGrasp(position=np.array([x, 0.0, z]), yaw=yaw, width_open=width, width_close=0.4 * width)
+
+
+BOX = (-0.02, 0.02, -0.04, 0.04, 0.06)  # 40 mm along x, 80 mm along y, 60 mm tall
+TOP_TCP = 0.06 - 0.02  # the image grasp's TCP: 20 mm under the seen top
+
+
+def test_footprints_are_the_finger_boxes_beside_the_opening():
+    a, b = finger_footprints(grasp(0.05, 0.04))
+    assert np.allclose(sorted(set(np.round(a[:, 0], 6))), [-0.025 - FINGER_THICKNESS, -0.025])
+    assert np.allclose(sorted(set(np.round(b[:, 0], 6))), [0.025, 0.025 + FINGER_THICKNESS])
+    assert np.allclose(np.abs(a[:, 1]), 0.0105)
+
+
+def test_an_opening_wider_than_the_object_is_clear():
+    cam = top_down_camera()
+    depth = render(cam, [BOX])
+    assert blocked_shares(grasp(0.06, TOP_TCP), depth, cam, 0.0) == (0.0, 0.0)
+    assert is_clear(grasp(0.06, TOP_TCP), depth, cam, 0.0)
+
+
+@pytest.mark.parametrize("width", [0.02, 0.026, 0.036])
+def test_the_blocked_share_is_the_part_of_the_finger_over_the_object(width):
+    """A finger from w/2 to w/2 + 21 mm over a box edge at 20 mm: the overlap 20 mm - w/2 of the finger's
+    seen part, which lacks the strip of table the box hides from the camera (20 mm x (0.7 / 0.64 - 1))."""
+    cam = top_down_camera()
+    depth = render(cam, [BOX])
+    hidden = 0.02 * (CAM_H / (CAM_H - 0.06) - 1.0)
+    expected = (0.02 - width / 2) / (FINGER_THICKNESS - hidden)
+    a, b = blocked_shares(grasp(width, TOP_TCP), depth, cam, 0.0)
+    assert a == pytest.approx(expected, abs=0.03) and b == pytest.approx(expected, abs=0.03)
+    assert is_clear(grasp(width, TOP_TCP), depth, cam, 0.0) == (expected < ClearanceConfig().blocked_share)
+
+
+def test_along_the_long_side_the_same_opening_lands_on_the_object():
+    cam = top_down_camera()
+    depth = render(cam, [BOX])
+    assert is_clear(grasp(0.06, TOP_TCP, yaw=0.0), depth, cam, 0.0)
+    assert not is_clear(grasp(0.06, TOP_TCP, yaw=np.pi / 2), depth, cam, 0.0)  # 80 mm along y
+
+
+def test_a_neighbour_under_one_finger_blocks_that_finger_only():
+    cam = top_down_camera()
+    depth = render(cam, [BOX, (0.035, 0.07, -0.04, 0.04, 0.05)])
+    a, b = blocked_shares(grasp(0.06, TOP_TCP), depth, cam, 0.0)
+    assert a == 0.0 and b > 0.5
+    # the same neighbour, lower than the fingertips (TCP 40 mm - 9 mm), is no obstacle
+    low = TOP_TCP - FINGERTIP_BELOW_TCP - 0.005
+    depth = render(cam, [BOX, (0.035, 0.07, -0.04, 0.04, low)])
+    assert blocked_shares(grasp(0.06, TOP_TCP), depth, cam, 0.0) == (0.0, 0.0)
+
+
+def test_table_noise_does_not_block_a_low_grasp():
+    """A thin object: the TCP at its lowest (11 mm), fingertips 2 mm above the table, 5 mm depth noise."""
+    cam = top_down_camera()
+    depth = render(cam, [(-0.01, 0.01, -0.04, 0.04, 0.008)])
+    depth = depth + np.random.default_rng(0).normal(0.0, 0.005, depth.shape)
+    assert is_clear(grasp(0.04, 0.011), depth, cam, 0.0)
+    # without the table margin the same noise would block it
+    assert not is_clear(grasp(0.04, 0.011), depth, cam, 0.0, ClearanceConfig(table_margin=0.0))
+
+
+def test_pixels_without_depth_say_nothing():
+    cam = top_down_camera()
+    depth = render(cam, [BOX])
+    depth[:, 330:] = np.nan  # the right finger's footprint (x > 25 mm) in a stereo shadow
+    a, b = blocked_shares(grasp(0.03, TOP_TCP), depth, cam, 0.0)
+    assert b == 0.0 and a > 0.0
+
+
+def test_order_keeps_the_order_and_puts_blocked_grasps_last():
+    cam = top_down_camera()
+    depth = render(cam, [BOX])
+    gs = [grasp(0.02, TOP_TCP), grasp(0.06, TOP_TCP), grasp(0.06, TOP_TCP, yaw=np.pi / 2), grasp(0.07, TOP_TCP)]
+    out, info = order_by_clearance(gs, depth, cam, 0.0)
+    assert [next(i for i, h in enumerate(gs) if h is g) for g in out] == [1, 3, 0, 2] == info["order"]
+    assert info["fingers_blocked"] == 2 and len(info["finger_blocked_share"]) == 4
+
+
+def test_the_detector_policy_tries_blocked_grasps_last():
+    cam = top_down_camera()
+    depth = render(cam, [BOX]).astype(np.float32)
+    obs = Observation(rgb=np.zeros((480, 640, 3), np.uint8), depth=depth, camera=cam,
+                      workspace=Workspace((0.0, 0.0), (0.2, 0.2), 0.0))
+    u, v = 319.5, 239.5  # the box's centre
+    px = 600.0 / (CAM_H - 0.06)  # pixels per metre on the box top
+
+    def detect(rgb, depth, camera):  # a better grasp across the long side, a worse one across the short
+        return [Grasp(u, v, np.pi / 2, 0.06 * px, 0.06 * px, 0.9), Grasp(u, v, 0.0, 0.06 * px, 0.06 * px, 0.5)]
+
+    plain = DetectorPolicy(detect, "two").plan(obs, None)
+    checked_policy = DetectorPolicy(detect, "two", clearance=ClearanceConfig())
+    checked = checked_policy.plan(obs, None)
+    assert [round(g.quality, 2) for g in plain] == [0.9, 0.5]
+    assert [round(g.quality, 2) for g in checked] == [0.5, 0.9]
+    assert checked_policy.plan_info["order"] == [1, 0]
+    assert checked[0].width_open == pytest.approx(0.06, rel=0.02)
+
+
+def test_a_real_trial_tries_the_grasp_whose_fingers_clear_the_object(tmp_path):
+    """The bench with --check-fingers: a plug-in's best grasp opens 5 mm over the object (its fingers land
+    on it), its second opens 80 mm; the check executes the second, without it the first is executed."""
+    import json
+
+    from simgrasp.cli import main
+
+    (tmp_path / "narrow_first.py").write_text(
+        "import numpy as np\n"
+        "from simgrasp.grasp.grasp import Grasp\n"
+        "def detect(rgb, depth, camera):\n"
+        "    d = np.where(np.isfinite(depth) & (depth > 0), depth, np.inf)\n"
+        "    rr, cc = np.nonzero(d < np.min(d) + 0.01)  # the object's top\n"
+        "    x, y = float(cc.mean()), float(rr.mean())\n"
+        "    px = camera.K[0, 0] / float(np.min(d))  # pixels per metre on the top\n"
+        "    return [Grasp(x, y, 0.0, 0.005 * px, 0.0, quality=0.9), Grasp(x, y, 0.0, 0.08 * px, 0.0, quality=0.5)]\n")
+
+    def run(name, *extra):
+        out = tmp_path / name
+        assert main(["bench", "single", "--policy", f"{tmp_path / 'narrow_first.py'}:detect", "--set", "primitives",
+                     "--trials", "2", "--out", str(out), "--no-progress", "--no-pictures", "--report-videos", "0",
+                     *extra]) == 0
+        recs = [json.loads(s) for s in (out / "trials.jsonl").read_text().splitlines()]
+        return recs, json.loads((out / "config.json").read_text())
+
+    plain, cfg = run("plain")
+    assert "check_fingers" not in cfg["run"]  # off by default: configs (and results) as before
+    assert all(r["grasp"]["width_open"] < 0.01 and "plan_info" not in r for r in plain)
+    checked, cfg = run("checked", "--check-fingers")
+    assert cfg["run"]["check_fingers"] is True
+    for r in checked:
+        assert r["grasp"]["width_open"] == pytest.approx(0.08, rel=0.03)
+        assert r["plan_info"]["order"] == [1, 0] and r["plan_info"]["fingers_blocked"] == 1
+    assert main(["bench", "single", "--policy", "oracle", "--set", "primitives", "--trials", "1",
+                 "--check-fingers", "--out", str(tmp_path / "o"), "--no-progress"]) == 2
