@@ -79,9 +79,14 @@ def _set(cfg: dict) -> str:
 
 
 def _physics(cfg: dict) -> str:
-    """Which grasp physics a run was made with: run configs before issue 11 have no grasp force."""
+    """Which grasp physics a run was made with: run configs before issue 11 have no grasp force; an image
+    policy's run config without ``grasp_depth`` grasped 20 mm below the seen top (simgrasp.grasp.world)."""
     force = cfg["run"].get("grasp_force")
-    return f"{force:g} N, flex" if force is not None else "**old: 1750 N/m, rigid**"
+    out = f"{force:g} N, flex" if force is not None else "**old: 1750 N/m, rigid**"
+    image = (cfg["run"].get("policy") or {}).get("kind") in ("network", "user")
+    if image and cfg["run"].get("grasp_depth") is None:
+        out += ", **old: grasps 20 mm deep**"
+    return out
 
 
 @functools.cache

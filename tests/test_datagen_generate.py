@@ -98,9 +98,10 @@ def test_refuses_household50_and_a_changed_config(one_worker, tmp_path, capsys):
 def test_labels_convert_back_to_the_verified_grasps(one_worker):
     """The benchmark's own image -> world conversion of a label gives the grasp the physics verified."""
     from simgrasp.grasp.rect import angle_diff, rect_to_grasp
-    from simgrasp.grasp.world import to_world
-    from simgrasp.hand import MIN_TCP_HEIGHT
+    from simgrasp.grasp.world import executable
+    from simgrasp.scene import build_model, workspace_of
 
+    table_z = workspace_of(build_model([])[0]).table_z
     reader = JacquardReader(one_worker)
     checked = 0
     for i in range(len(reader)):
@@ -109,10 +110,9 @@ def test_labels_convert_back_to_the_verified_grasps(one_worker):
         won = [t for t in scene["trials"] if t.get("success")]
         assert len(won) == len(s.rects)
         for rect, t in zip(s.rects, won):
-            wg = to_world(rect_to_grasp(rect), s.depth, s.camera)
-            z_min = MIN_TCP_HEIGHT  # the image policy raises grasps to the lowest safe TCP height
+            wg = executable(rect_to_grasp(rect), s.depth, s.camera, table_z)
             assert np.allclose(wg.position[:2], t["position"][:2], atol=1e-3)
-            assert max(wg.position[2], z_min) == pytest.approx(t["position"][2], abs=1e-3)
+            assert wg.position[2] == pytest.approx(t["position"][2], abs=1e-3)
             assert angle_diff(wg.yaw, t["yaw"]) < 1e-3
             assert wg.width_open == pytest.approx(t["label_width"], abs=1e-3)
             if t["label_opening"] == "contact":  # the oracle's rule on W, the finger gap at contact

@@ -5,7 +5,7 @@ import pytest
 from simgrasp.camera import CameraModel, intrinsics_from_fovy
 from simgrasp.errors import SimgraspError
 from simgrasp.grasp import Grasp, InvalidDepthError, angle_diff, to_image, to_world
-from simgrasp.grasp.world import grasp_depth
+from simgrasp.grasp.world import GRASP_DEPTH, grasp_depth
 
 
 def camera(tilt_deg=0.0, yaw_deg=0.0, pos=(0.4, 0.1, 1.0)):
@@ -49,7 +49,7 @@ def test_round_trip_through_the_world(tilt, yaw):
     depth = plane_depth(cam, 0.05)
     g = Grasp(x=300.0, y=200.0, angle=-1.1, width_open=60.0, width_close=24.0, quality=0.5, length=15.0)
     w = to_world(g, depth, cam)
-    assert w.position[2] == pytest.approx(0.05 - 0.02, abs=1e-6)
+    assert w.position[2] == pytest.approx(0.05 - GRASP_DEPTH, abs=1e-6)
     back = to_image(w, cam, length=15.0)
     assert (back.x, back.y) == pytest.approx((g.x, g.y), abs=1e-4)
     assert angle_diff(back.angle, g.angle) < 1e-6
@@ -95,9 +95,9 @@ def test_executable_is_the_policy_conversion_with_the_table_clamp():
     g = Grasp(x=320.0, y=240.0, angle=0.3, width_open=60, width_close=20)
     wg = executable(g, depth, cam, table_z=0.2)
     assert wg.position[2] == pytest.approx(0.2 + MIN_TCP_HEIGHT)
-    free = executable(g, depth, cam)  # no table: to_world's own TCP, 2 cm below the surface
+    free = executable(g, depth, cam)  # no table, no height: to_world's own TCP, GRASP_DEPTH below the surface
     np.testing.assert_allclose(free.position, to_world(g, depth, cam).position)
-    assert free.position[2] == pytest.approx(0.185, abs=1e-6)
+    assert free.position[2] == pytest.approx(0.205 - GRASP_DEPTH, abs=1e-6)
     assert executable(Grasp(x=np.nan, y=240.0, angle=0.0, width_open=60, width_close=20), depth, cam) is None
     holes = np.zeros_like(depth)
     assert executable(g, holes, cam, 0.2) is None  # no valid depth under the centre
@@ -108,3 +108,16 @@ def test_executable_is_the_policy_conversion_with_the_table_clamp():
     (pg,) = DetectorPolicy(lambda *_: [g], "t").propose(obs, cell)
     np.testing.assert_array_equal(pg.position, wg.position)
     assert (pg.yaw, pg.width_open, pg.width_close) == (wg.yaw, wg.width_open, wg.width_close)
+
+
+@pytest.mark.parametrize("height, below", [(0.15, 0.03), (0.06, 0.03), (0.04, 0.02), (0.03, 0.015)])
+def test_executable_grasps_as_deep_as_the_oracle_rule(height, below):
+    """The TCP goes min(30 mm, half the seen height above the table) below the seen top: the oracle's rule."""
+    from simgrasp.grasp.world import executable, tcp_depth
+
+    cam = camera(tilt_deg=10.0)
+    depth = plane_depth(cam, 0.2)  # the table at z = 0.2, an object's top in the middle of the image
+    depth[200:280, 280:360] = plane_depth(cam, 0.2 + height)[200:280, 280:360]
+    wg = executable(Grasp(x=320.0, y=240.0, angle=0.3, width_open=60, width_close=20), depth, cam, table_z=0.2)
+    assert wg.position[2] == pytest.approx(0.2 + height - below, abs=1e-6)
+    assert tcp_depth(0.2 + height, 0.2) == pytest.approx(below)

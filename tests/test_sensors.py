@@ -172,7 +172,7 @@ def _camera():
 @pytest.mark.parametrize("mm, deg", [(2, 0), (10, 0), (0, 0.5), (0, 2), (5, 1)])
 def test_calibration_error_moves_the_grasp_by_the_stated_amount(mm, deg):
     """Measured through the camera model: the same pixel and depth back-projected with the told pose."""
-    from simgrasp.grasp.world import to_world
+    from simgrasp.grasp.world import GRASP_DEPTH, to_world
 
     cam = _camera()
     depth = np.full((480, 640), 0.65, np.float32)
@@ -189,8 +189,8 @@ def test_calibration_error_moves_the_grasp_by_the_stated_amount(mm, deg):
         # rotation gives a vector at its angle to the axis (deg when perpendicular, never more).
         dR = cam.T_world_cam[:3, :3].T @ told.T_world_cam[:3, :3]
         assert np.degrees(np.arccos(np.clip((np.trace(dR) - 1) / 2, -1, 1))) == pytest.approx(deg, abs=1e-6)
-        S_a = a.position + [0, 0, 0.02]
-        S_b = b.position + [0, 0, 0.02] - (told.T_world_cam[:3, 3] - C)
+        S_a = a.position + [0, 0, GRASP_DEPTH]
+        S_b = b.position + [0, 0, GRASP_DEPTH] - (told.T_world_cam[:3, 3] - C)
         ray = (S_a - C) / np.linalg.norm(S_a - C)
         cosang = np.dot(ray, (S_b - C) / np.linalg.norm(S_b - C))
         if deg > 0:
@@ -201,7 +201,7 @@ def test_calibration_error_moves_the_grasp_by_the_stated_amount(mm, deg):
         assert np.degrees(np.arccos(np.clip(cosang, -1, 1))) <= deg + 1e-6
         # A ground-truth grasp at that point moves exactly as the image grasp does.
         (o,) = as_told([WorldGrasp(S_a, a.yaw, 0.04, 0.016)], cam, told)
-        assert np.linalg.norm(o.position - (b.position + [0, 0, 0.02])) < 1e-9
+        assert np.linalg.norm(o.position - (b.position + [0, 0, GRASP_DEPTH])) < 1e-9
 
 
 def test_executed_oracle_grasp_moves_by_the_calibration_error():

@@ -33,7 +33,7 @@ PICTURE_RATE_FAILURE = 0.30
 
 #: Keys of ``run`` that only some protocols (or only newer runs) have: absent, not null, when unset.
 _OPTIONAL = ("mu", "mus", "trials", "episodes", "n_objects", "max_consecutive_failures", "attempts_factor",
-             "grasp_force", "sensor", "max_candidates")
+             "grasp_force", "sensor", "max_candidates", "grasp_depth")
 
 
 @dataclass(frozen=True)
@@ -69,6 +69,9 @@ class RunConfig:
     grasp_force: float | None = None
     sensor: dict[str, Any] | None = None
     max_candidates: int | None = None
+    #: How deep an image policy's grasp goes below the seen top (simgrasp.grasp.world.GRASP_DEPTH, by
+    #: its rule tcp_depth); None in runs made before it was recorded, whose image grasps went 20 mm deep.
+    grasp_depth: float | None = None
     #: clutter with ``--suppress-failed``; recorded only when on, so older configs stay as they were.
     suppress_failed: bool = False
     #: clutter with ``--sleep`` (MuJoCo island sleeping once the pile settled); recorded only when on.

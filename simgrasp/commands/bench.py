@@ -24,6 +24,7 @@ from simgrasp.bench.runfolder import TRIALS
 from simgrasp.commands.backendargs import add_backend_arguments, backend_of
 from simgrasp.commands.sensorargs import add_sensor_arguments, sensor_command, sensor_from_args
 from simgrasp.errors import SimgraspError
+from simgrasp.grasp.world import GRASP_DEPTH
 from simgrasp.hand import DEFAULT_GRASP_FORCE, GRASP_FORCE_RANGE, MAX_WIDTH
 from simgrasp.limits import (
     DEFAULT_EPISODE_TIMEOUT_S,
@@ -227,7 +228,7 @@ def build(args: argparse.Namespace) -> BenchRun:
 
     run = RunConfig(protocol=proto, policy=policy, objects=objects, object_names=tuple(names),
                     objects_sha256=digest, width=width, seed=int(args.seed), grasp_force=force,
-                    sensor=sensor.to_dict(), max_candidates=max_candidates)
+                    sensor=sensor.to_dict(), max_candidates=max_candidates, grasp_depth=GRASP_DEPTH)
     cmd = ["simgrasp", "bench", proto, "--policy", policy.name]
     for k, v in (policy.settings or {}).items():
         cmd += ["--policy-arg", f"{k}={v}"]

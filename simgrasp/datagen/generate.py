@@ -30,7 +30,7 @@ One scene, from its own seed ``derive_seed(run seed, scene index)`` only:
 5. **Execution exactly as the benchmark would**: each candidate becomes an
    image grasp (pixel, angle, opening in pixels), which goes through the
    benchmark's own image-to-world conversion (:func:`simgrasp.grasp.world.executable`:
-   depth read at the pixel, TCP 2 cm below it, clamped above the table) and
+   depth read at the pixel, TCP ``tcp_depth`` below it, clamped above the table) and
    width rule (``apply_width``: w_c = mu * w_o); the opening is the label
    rule (:mod:`simgrasp.datagen.labels`) of the object's width at the height
    the TCP will actually reach (a random grasp wider than the hand opens fully).
@@ -58,7 +58,6 @@ counts as done.
 """
 from __future__ import annotations
 
-import inspect
 import json
 import os
 import shutil
@@ -88,7 +87,7 @@ from simgrasp.datagen.verify import VerifyConfig, verify_grasp
 from simgrasp.errors import SimgraspError
 from simgrasp.grasp.grasp import WorldGrasp
 from simgrasp.grasp.rect import as_rects
-from simgrasp.grasp.world import executable, to_image, to_world
+from simgrasp.grasp.world import GRASP_DEPTH, executable, to_image
 from simgrasp.hand import MAX_WIDTH, MIN_TCP_HEIGHT
 from simgrasp.objects import procedural, random_urdfs
 from simgrasp.objects.library import load_object_set, require_trainable
@@ -98,8 +97,12 @@ from simgrasp.sensors.depth_noise import DepthNoise, apply_depth_noise
 from simgrasp.sensors.presets import NOISE_PRESETS, TRAINING_NOISE
 from simgrasp.simulation import Cell
 
-#: Bumped whenever a change alters the generated data for a given seed and config.
-GENERATOR_VERSION = "2"
+#: Bumped whenever a change alters the generated data for a given seed and config.  3: the labels'
+#: grasps go simgrasp.grasp.world.tcp_depth below the seen top (was a fixed 20 mm).
+GENERATOR_VERSION = "3"
+#: Generator versions whose scenes (objects, poses, images) this code rebuilds exactly, for the
+#: simulated grasp trials of :mod:`simgrasp.datagen.sgt`: version 3 changed only the labels' grasp depth.
+REBUILDS_SCENES_OF = ("2", "3")
 SCENE_SUFFIX = "_scene.json"
 STEREO_SUFFIX = "_stereo_depth.tiff"
 LOG_NAME = "scenes.jsonl"
@@ -162,7 +165,7 @@ def benchmark_constants() -> dict:
     """The benchmark's numbers the labels depend on (recorded: a resume must see the same ones)."""
 
 
-    return {"min_tcp_height": MIN_TCP_HEIGHT, "depth_offset": inspect.signature(to_world).parameters["depth_offset"].default,
+    return {"min_tcp_height": MIN_TCP_HEIGHT, "grasp_depth": GRASP_DEPTH,
             "gripper_kp": gripper.KP, "gripper_kv": gripper.KV, "max_width": gripper.MAX_WIDTH}
 
 

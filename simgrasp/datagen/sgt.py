@@ -26,7 +26,7 @@ import torch
 from simgrasp.data.jacquard import DEPTH_SUFFIX
 from simgrasp.data.sample import read_depth_tiff
 from simgrasp.datagen.candidates import object_hulls, ray_union
-from simgrasp.datagen.generate import GENERATOR_VERSION, SCENE_SUFFIX, GenerateConfig, group_objects
+from simgrasp.datagen.generate import REBUILDS_SCENES_OF, SCENE_SUFFIX, GenerateConfig, group_objects
 from simgrasp.datagen.rig import PlacedObject, Rig
 from simgrasp.datagen.verify import verify_grasp
 from simgrasp.errors import SimgraspError
@@ -55,9 +55,9 @@ def _generate_config(root: Path):
         raise SimgraspError(f"{root}: no simgrasp dataset manifest ({p}); simulated grasp trials need a "
                             "dataset made by `simgrasp dataset generate`") from None
     # The scene's objects are rebuilt from the generator's seed: another generator version makes other shapes.
-    if man.get("generator_version") != GENERATOR_VERSION:
+    if man.get("generator_version") not in REBUILDS_SCENES_OF:
         raise SimgraspError(f"{root} was made by dataset generator version {man.get('generator_version')}; this "
-                            f"simgrasp rebuilds the scenes of version {GENERATOR_VERSION} only")
+                            f"simgrasp rebuilds the scenes of versions {', '.join(REBUILDS_SCENES_OF)} only")
     return cfg
 
 

@@ -17,9 +17,14 @@ relative at 20 deg tilt).  It is used to draw world grasps and to write the
 labels of generated datasets.
 
 ``executable`` is the one conversion of a detected pixel grasp into the world grasp the
-robot executes (to_world, then the TCP raised to the hand's lowest height above the
-table); the image policies, the dataset generator and SGT all call it, so a label, an
-SGT trial and a benchmark trial execute the same grasp for the same pixels.
+robot executes; the image policies, the dataset generator and SGT all call it, so a label, an
+SGT trial and a benchmark trial execute the same grasp for the same pixels.  Its TCP goes
+:func:`tcp_depth` below the seen top: :data:`GRASP_DEPTH`, or half the height of what is seen
+above the table when that is less -- the ceiling oracle's rule (:mod:`simgrasp.policies.oracle`),
+so that every policy grasps as deep for the same object.  With a 20 mm offset (the rule before
+GENERATOR_VERSION 3) the pads met a round object well above its equator and the squeeze pushed
+it out: EDINet-RGBD lifted the orange and the baseball 5 of 10 times each, the oracle 10 of 10.
+Then the TCP is raised to the hand's lowest height above the table.
 
 World z is up (the table normal); the camera is anywhere that sees the
 horizontal plane through S (not edge-on).
@@ -36,6 +41,18 @@ from simgrasp.grasp.table_scale import table_scale
 from simgrasp.hand import MIN_TCP_HEIGHT  # a grasp the depth puts lower is raised to it
 
 _EZ = np.array([0.0, 0.0, 1.0])
+
+#: How far below the top of what it grasps the TCP goes (m), unless the object is flatter than twice
+#: that.  The pads (17 mm long, centred on the TCP: simgrasp.hand) then span 21.5-38.5 mm below the
+#: top, the widest part of a ball or a lying cylinder of radius 22-38 mm, with the fingertips 39 mm
+#: down.  The one value for the oracle and the image policies.
+GRASP_DEPTH = 0.03
+
+
+def tcp_depth(top: float, bottom: float, grasp_depth: float = GRASP_DEPTH) -> float:
+    """How far below ``top`` the TCP goes on parts spanning ``bottom`` to ``top`` (world z, m):
+    ``grasp_depth``, or half the parts' height when that is less."""
+    return float(min(grasp_depth, 0.5 * max(float(top) - float(bottom), 0.0)))
 
 
 class InvalidDepthError(SimgraspError):
@@ -77,7 +94,7 @@ def _on_plane(camera: CameraModel, u, v, z: float) -> np.ndarray:
     return C + t * r
 
 
-def to_world(grasp: Grasp, depth_image: np.ndarray, camera: CameraModel, depth_offset: float = 0.02,
+def to_world(grasp: Grasp, depth_image: np.ndarray, camera: CameraModel, depth_offset: float = GRASP_DEPTH,
              window: int = 5, depth: float | None = None) -> WorldGrasp:
     """World grasp of an image grasp given in the camera's pixels (not network pixels).
 
@@ -100,7 +117,7 @@ def to_world(grasp: Grasp, depth_image: np.ndarray, camera: CameraModel, depth_o
                       width_close=grasp.width_close * metres_per_px, quality=grasp.quality)
 
 
-def to_image(world_grasp: WorldGrasp, camera: CameraModel, depth_offset: float = 0.02,
+def to_image(world_grasp: WorldGrasp, camera: CameraModel, depth_offset: float = GRASP_DEPTH,
              length: float | None = None) -> Grasp:
     """Image grasp (camera pixels) of a world grasp: the inverse of :func:`to_world`.
 
@@ -128,9 +145,10 @@ def executable(grasp: Grasp, depth_image: np.ndarray, camera: CameraModel,
     None: a non-finite prediction, or no valid depth under the centre (or outside the image).
     With ``table_z`` (the table top's height) the depth read under the grasp is first divided by the
     image's depth scale measured against the table (:func:`simgrasp.grasp.table_scale.table_scale`;
-    exactly 1 for perfect depth), and the TCP is raised to at least
-    :data:`simgrasp.hand.MIN_TCP_HEIGHT` above it: a grasp the depth puts lower would drive
-    the fingertips into the table.  ``width_close`` is the detector's; the width rule
+    exactly 1 for perfect depth), the TCP goes :func:`tcp_depth` below the seen surface S (the
+    seen height above the table sets it; without ``table_z`` :data:`GRASP_DEPTH`), and it is raised
+    to at least :data:`simgrasp.hand.MIN_TCP_HEIGHT` above the table: a grasp the depth puts lower
+    would drive the fingertips into the table.  ``width_close`` is the detector's; the width rule
     (w_c = mu * w_o) is :func:`simgrasp.policies.base.apply_width`'s, applied after this.
     """
     if not all(np.isfinite([grasp.x, grasp.y, grasp.angle, grasp.width_open])):
@@ -140,7 +158,10 @@ def executable(grasp: Grasp, depth_image: np.ndarray, camera: CameraModel,
         if table_z is not None:  # the depth's scale error, measured against the table (module table_scale)
             s = table_scale(depth_image, camera, table_z)
             d = d / s if s is not None else d
-        wg = to_world(grasp, depth_image, camera, depth=d)
+        offset = GRASP_DEPTH
+        if table_z is not None:
+            offset = tcp_depth(float(camera.pixel_to_world(grasp.x, grasp.y, d)[2]), table_z)
+        wg = to_world(grasp, depth_image, camera, depth_offset=offset, depth=d)
     except SimgraspError:
         return None
     if table_z is not None and wg.position[2] < table_z + MIN_TCP_HEIGHT:

@@ -35,6 +35,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from simgrasp.grasp.grasp import WorldGrasp
+from simgrasp.grasp.world import GRASP_DEPTH, tcp_depth
 from simgrasp.hand import FINGER_THICKNESS, FINGERTIP_BELOW_TCP, MAX_WIDTH, MIN_TCP_HEIGHT, PAD_LENGTH
 
 
@@ -47,7 +48,7 @@ class OracleConfig:
     clearance: float = 0.01
     clearance_ratio: float = 0.25
     min_clearance: float = 0.002
-    grasp_depth: float = 0.03  # m below the top of the grasped parts
+    grasp_depth: float = GRASP_DEPTH  # m below the top of the grasped parts (simgrasp.grasp.world: one rule)
     min_tcp_height: float = MIN_TCP_HEIGHT  # m above the table (simgrasp.hand)
     # The Franka Hand (simgrasp.hand) with margins: the strip the pads sweep is the pads' half
     # length (8.5 mm) plus 2.5 mm, a finger 1 mm thicker than its 21 mm; rounded to the micrometre
@@ -206,7 +207,7 @@ def _evaluate(parts: _Parts, c: np.ndarray, n: np.ndarray, table_z: float, cfg: 
 def _evaluate_seed(parts: _Parts, c: np.ndarray, n: np.ndarray, seed: int, table_z: float, cfg: OracleConfig):
     top, bottom = parts.top[seed], parts.bottom[seed]
     for _ in range(2):  # the enclosed parts set the height, the height sets which parts count
-        z = max(top - min(cfg.grasp_depth, 0.5 * (top - bottom)), table_z + cfg.min_tcp_height)
+        z = max(top - tcp_depth(top, bottom, cfg.grasp_depth), table_z + cfg.min_tcp_height)
         z_tip = z - cfg.fingertip_below_tcp
         lo, hi = parts.intervals(z_tip, c, n, cfg.strip_half)
         active = np.isfinite(lo)
