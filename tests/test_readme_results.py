@@ -25,3 +25,13 @@ def test_a_network_row_names_its_checkpoint():
     assert Path(prov["dataset"]).name in note and f"epoch {prov['epochs']}" in note
     assert rr._model({"identity": {"checkpoint_sha256": "0" * 64}}) == " *(an earlier checkpoint)*"
     assert rr._model({"identity": {"checkpoint_sha256": None}}) == ""  # the oracles run no network
+
+
+def test_image_policy_rows_made_with_the_old_grasp_depth_are_marked():
+    rr = _module()
+    net = {"policy": {"kind": "network", "name": "edinet"}, "grasp_force": 40.0}
+    assert "20 mm deep" in rr._physics({"run": net})  # a run config from before grasp_depth was recorded
+    assert rr._physics({"run": dict(net, grasp_depth=0.03)}) == "40 N, flex"
+    oracle = {"policy": {"kind": "oracle", "name": "oracle"}, "grasp_force": 40.0}
+    assert rr._physics({"run": oracle}) == "40 N, flex"  # the oracle always used the rule
+    assert "1750 N/m" in rr._physics({"run": {"policy": {"kind": "oracle"}}})
