@@ -156,7 +156,9 @@ def block() -> str:
         acc = json.loads(acc_path.read_text())
         out += [f"**Grasp detection on held-out simulated scenes** (`{acc['command']}`, {acc['generated']}; "
                 "report `experiments/rectangle_accuracy.md`): rectangle accuracy at Jaccard 0.25, and the share "
-                "of top grasps that lift their object when executed in the physics on the rebuilt scene (SGT).", "",
+                "of top grasps that lift their object when executed in the physics on the rebuilt scene (SGT)"
+                + ("" if acc.get("grasp_depth") is not None else
+                   "; **SGT made with the old 20 mm grasp depth**, before `simgrasp.grasp.world.tcp_depth`") + ".", "",
                 "| model | split | test images | rectangle accuracy (%) | SGT success (%) |", "|---|---|---|---|---|"]
         for r in acc["rows"]:
             if r["shipped"]:

@@ -24,6 +24,7 @@ from simgrasp.data import dataset_manifest  # noqa: E402
 from simgrasp.datagen.sgt import sgt_checkpoint  # noqa: E402
 from simgrasp.errors import SimgraspError  # noqa: E402
 from simgrasp.grasp.metric import THRESHOLDS  # noqa: E402
+from simgrasp.grasp.world import GRASP_DEPTH  # noqa: E402
 from simgrasp.nets.checkpoint import load_checkpoint  # noqa: E402
 from simgrasp.nets.evaluate import SPLIT_LABEL, evaluate_checkpoint, held_out_folds, model_label  # noqa: E402
 from simgrasp.nets.latency import run_latency  # noqa: E402
@@ -305,7 +306,7 @@ def main(argv: list[str] | None = None) -> int:
             "- Missing rows are models not trained yet; their commands are in `models/README.md`.", ""]
     (ROOT / "experiments" / "rectangle_accuracy.md").write_text("\n".join(out))
     # The same figures for other generated documents (the README's results table).
-    summary = {"generated": now, "command": cmd.strip(), "machine": machine, "rows": [
+    summary = {"generated": now, "command": cmd.strip(), "machine": machine, "grasp_depth": GRASP_DEPTH, "rows": [
         {"model": e["label"], "split": SPLIT_LABEL[e["res"].split], "shipped": e["shipped"],
          "file": str(e["path"].relative_to(ROOT)) if e["shipped"] else str(e["path"]),
          "images": e["res"].n_images, "accuracy": {f"{t:.2f}": e["res"].accuracy[t] for t in THRESHOLDS},
