@@ -3,9 +3,9 @@
 A detector's Q ranks grasp positions; nothing in it says that the two open
 fingers, descending straight down at the proposed opening, will pass beside
 the object rather than land on top of it (or on a neighbour in a pile).  On
-ycb50 the shipped EDINet-RGBD executes 69 of its 500 grasps along lines 80 mm
-or wider, where no opening fits, and opens at most the object's width on 41
-more (``experiments/results/width_vs_fixed.md``).  A real cell checks that
+ycb50 the shipped EDINet-RGBD executes many grasps along lines wider than the
+hand opens, or opens at most the object's width (counted per width bin in
+``experiments/results/width_vs_fixed.md``).  A real cell checks that
 before it moves, as VGN rejects grasps whose hand collides with the observed
 TSDF; this is the same check on a single depth image.
 
