@@ -59,12 +59,15 @@ class ClearanceConfig:
         return asdict(self)
 
 
+def _frame(grasp: WorldGrasp) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """The grasp's centre (x, y), jaw direction e, its normal n (both unit, horizontal) and half opening."""
+    e = np.array([np.cos(grasp.yaw), np.sin(grasp.yaw)])
+    return np.asarray(grasp.position, float)[:2], e, np.array([-e[1], e[0]]), 0.5 * max(float(grasp.width_open), 0.0)
+
+
 def finger_footprints(grasp: WorldGrasp) -> list[np.ndarray]:
     """The two fingers' footprints at ``grasp``'s opening: each (4, 2) world (x, y) corners."""
-    e = np.array([np.cos(grasp.yaw), np.sin(grasp.yaw)])
-    n = np.array([-e[1], e[0]])
-    c = np.asarray(grasp.position, float)[:2]
-    h = 0.5 * max(float(grasp.width_open), 0.0)
+    c, e, n, h = _frame(grasp)
     out = []
     for s in (-1.0, 1.0):
         inner, outer = c + s * h * e, c + s * (h + FINGER_THICKNESS) * e
@@ -93,14 +96,11 @@ def blocked_shares(grasp: WorldGrasp, depth: np.ndarray, camera: CameraModel, ta
 
     ``camera`` is the camera the policy is told and ``table_z`` the table top's height.
     """
-    depth = np.asarray(depth, float)
+    # the observation's own array: table_scale keeps its estimate for it, which the grasp conversion made
     s = table_scale(depth, camera, table_z)
     z_tip = float(np.asarray(grasp.position, float)[2]) - FINGERTIP_BELOW_TCP
     threshold = max(z_tip, table_z + cfg.table_margin)
-    e = np.array([np.cos(grasp.yaw), np.sin(grasp.yaw)])
-    n = np.array([-e[1], e[0]])
-    c = np.asarray(grasp.position, float)[:2]
-    h = 0.5 * max(float(grasp.width_open), 0.0)
+    c, e, n, h = _frame(grasp)
     shares = []
     for sign, corners in zip((-1.0, 1.0), finger_footprints(grasp)):
         box = _window(corners, z_tip, table_z + cfg.max_height, camera)
@@ -108,7 +108,7 @@ def blocked_shares(grasp: WorldGrasp, depth: np.ndarray, camera: CameraModel, ta
             shares.append(0.0)
             continue
         r0, r1, c0, c1 = box
-        d = depth[r0:r1, c0:c1]
+        d = np.asarray(depth[r0:r1, c0:c1], float)
         if s is not None:
             d = d / s
         vv, uu = np.mgrid[r0:r1, c0:c1]
@@ -131,7 +131,11 @@ def blocked_shares(grasp: WorldGrasp, depth: np.ndarray, camera: CameraModel, ta
 def is_clear(grasp: WorldGrasp, depth: np.ndarray, camera: CameraModel, table_z: float,
              cfg: ClearanceConfig = ClearanceConfig()) -> bool:
     """Neither finger is blocked (:func:`blocked_shares` under ``cfg.blocked_share``)."""
-    return max(blocked_shares(grasp, depth, camera, table_z, cfg)) < cfg.blocked_share
+    return not _blocks(max(blocked_shares(grasp, depth, camera, table_z, cfg)), cfg)
+
+
+def _blocks(share: float, cfg: ClearanceConfig) -> bool:
+    return share >= cfg.blocked_share
 
 
 def order_by_clearance(grasps: Sequence[WorldGrasp], depth: np.ndarray, camera: CameraModel, table_z: float,
@@ -143,8 +147,7 @@ def order_by_clearance(grasps: Sequence[WorldGrasp], depth: np.ndarray, camera: 
     positions in the returned order (the executed grasp's ``rank`` counts in the returned list).
     """
     shares = [max(blocked_shares(g, depth, camera, table_z, cfg)) for g in grasps]
-    order = [i for i, b in enumerate(shares) if b < cfg.blocked_share]
-    order += [i for i, b in enumerate(shares) if b >= cfg.blocked_share]
-    info = {"finger_blocked_share": [round(b, 3) for b in shares],
-            "fingers_blocked": sum(b >= cfg.blocked_share for b in shares), "order": order}
+    blocked = [_blocks(b, cfg) for b in shares]
+    order = [i for i, x in enumerate(blocked) if not x] + [i for i, x in enumerate(blocked) if x]
+    info = {"finger_blocked_share": [round(b, 3) for b in shares], "fingers_blocked": sum(blocked), "order": order}
     return [grasps[i] for i in order], info

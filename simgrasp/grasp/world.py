@@ -21,10 +21,9 @@ robot executes; the image policies, the dataset generator and SGT all call it, s
 SGT trial and a benchmark trial execute the same grasp for the same pixels.  Its TCP goes
 :func:`tcp_depth` below the seen top: :data:`GRASP_DEPTH`, or half the height of what is seen
 above the table when that is less -- the ceiling oracle's rule (:mod:`simgrasp.policies.oracle`),
-so that every policy grasps as deep for the same object.  With a 20 mm offset (the rule before
-GENERATOR_VERSION 3) the pads met a round object well above its equator and the squeeze pushed
-it out: EDINet-RGBD lifted the orange and the baseball 5 of 10 times each, the oracle 10 of 10.
-Then the TCP is raised to the hand's lowest height above the table.
+so that every policy grasps as deep for the same object (a fixed 20 mm before GENERATOR_VERSION 3
+met round objects above their widest part; README, "One grasp depth for every policy").  Then the
+TCP is raised to the hand's lowest height above the table.
 
 World z is up (the table normal); the camera is anywhere that sees the
 horizontal plane through S (not edge-on).
@@ -155,11 +154,10 @@ def executable(grasp: Grasp, depth_image: np.ndarray, camera: CameraModel,
         return None
     try:
         d = grasp_depth(depth_image, grasp.x, grasp.y)
+        offset = GRASP_DEPTH
         if table_z is not None:  # the depth's scale error, measured against the table (module table_scale)
             s = table_scale(depth_image, camera, table_z)
             d = d / s if s is not None else d
-        offset = GRASP_DEPTH
-        if table_z is not None:
             offset = tcp_depth(float(camera.pixel_to_world(grasp.x, grasp.y, d)[2]), table_z)
         wg = to_world(grasp, depth_image, camera, depth_offset=offset, depth=d)
     except SimgraspError:
