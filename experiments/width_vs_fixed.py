@@ -5,11 +5,10 @@
 Both runs must be the same trials (same set, seed, trials and policy; only ``--width`` differs), so
 each trial id has the same object pose and the same network grasp position and angle in both; only
 the opening and closing differ (adaptive: the network's w_o and w_c = mu w_o; fixed: the hand's
-80 mm and a full close).  Each trial the two settle differently is put in one class from its
-record: for an adaptive failure that fixed width lifts, *opening too narrow* (w_o at most the
-object's width along the executed jaw line: a finger lands on it), *closing too wide* (w_c at
-least that width: the fingers stop at w_c with no squeeze), or *other*; and the converse for an
-adaptive success that fixed width fails (damage, drop, or other).  A second table sets the network's own
+80 mm and a full close).  Each trial the two settle differently is put in one class from the
+failing run's record (:func:`simgrasp.bench.failures.failure_class`: e.g. *opening too narrow*,
+w_o at most the object's width along the executed jaw line, a finger lands on it; *closing too
+wide*, w_c at least that width, the fingers stop at w_c with no squeeze).  A second table sets the network's own
 opening (before the hand's clip) beside what the label rule (:func:`simgrasp.datagen.labels.opening_for`,
 the rule the training labels were made with) gives for the object's width along the executed jaw line,
 by width bin.  Writes ``experiments/results/width_vs_fixed.md`` from the committed trials.jsonl files.
@@ -25,6 +24,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+from simgrasp.bench.failures import failure_class  # noqa: E402
 from simgrasp.datagen.labels import opening_for  # noqa: E402
 from simgrasp.hand import MAX_WIDTH  # noqa: E402
 from simgrasp.policies.oracle import OracleConfig  # noqa: E402
@@ -39,35 +39,6 @@ def _records(name: str) -> dict[str, dict]:
     if not path.is_file():
         raise SystemExit(f"width_vs_fixed: {path} is missing (run python experiments/bench_results.py {name})")
     return {r["id"]: r for r in (json.loads(line) for line in path.read_text().splitlines() if line.strip())}
-
-
-def adaptive_loss(r: dict) -> str:
-    """Why an adaptive grasp that fixed width lifts failed (from the adaptive record)."""
-    g, w = r.get("grasp") or {}, r.get("object_width")
-    if r.get("no_grasp") or not g:
-        return "no grasp"
-    if r.get("damage"):
-        return "damage"
-    if w is None or w <= 0:
-        return "jaw line misses the object"
-    if g["width_open"] <= w:
-        return "opening too narrow"
-    if g["width_close"] >= w - 0.002:  # within 2 mm of the object: no squeeze worth the name
-        return "closing too wide"
-    return "other (drop, slip)"
-
-
-def fixed_loss(r: dict) -> str:
-    """Why a fixed-width grasp failed where the adaptive one lifted (from the fixed record)."""
-    if r.get("damage"):
-        return "damage"
-    if r.get("drop"):
-        return "drop"
-    if r.get("sim_error"):
-        return "sim error"
-    if r.get("collision") or r.get("table_contact"):
-        return "collision"
-    return "other (slip, miss)"
 
 
 def opening_table(records: list[dict]) -> list[str]:
@@ -114,11 +85,11 @@ def main(argv: list[str] | None = None) -> int:
         o["ad"] += bool(ra.get("success"))
         o["fx"] += bool(rf.get("success"))
         if rf.get("success") and not ra.get("success"):
-            k = adaptive_loss(ra)
+            k = failure_class(ra)
             o["why_ad"][k] += 1
             why_ad[k] += 1
         elif ra.get("success") and not rf.get("success"):
-            k = fixed_loss(rf)
+            k = failure_class(rf)
             o["why_fx"][k] += 1
             why_fx[k] += 1
     n = len(ad)

@@ -134,6 +134,41 @@ def test_the_detector_policy_tries_blocked_grasps_last():
     assert checked[0].width_open == pytest.approx(0.06, rel=0.02)
 
 
+def test_when_every_grasp_is_blocked_the_clear_dense_candidates_go_first():
+    cam = top_down_camera()
+    depth = render(cam, [BOX]).astype(np.float32)
+    obs = Observation(rgb=np.zeros((480, 640, 3), np.uint8), depth=depth, camera=cam,
+                      workspace=Workspace((0.0, 0.0), (0.2, 0.2), 0.0))
+    u, v = 319.5, 239.5
+    px = 600.0 / (CAM_H - 0.06)
+    long_side = Grasp(u, v, np.pi / 2, 0.06 * px, 0.06 * px, 0.9)  # 60 mm across the 80 mm side: blocked
+    asked = []
+
+    def detect(rgb, depth, camera, more=None):  # one peak; its dense candidates: blocked, then clear
+        asked.append(more)
+        if not more:
+            return [long_side]
+        return [long_side, Grasp(u, v, 0.0, 0.06 * px, 0.06 * px, 0.6), Grasp(u, v, 0.0, 0.07 * px, 0.07 * px, 0.4)]
+
+    detect.accepts_more = True
+    pol = DetectorPolicy(detect, "one", clearance=ClearanceConfig())
+    out = pol.plan(obs, None)
+    assert asked == [None, ClearanceConfig().fallback]
+    assert [round(g.quality, 2) for g in out] == [0.6, 0.4, 0.9]  # clear candidates, then the policy's own
+    assert pol.plan_info["fingers_blocked"] == 1
+    assert pol.plan_info["fallback"]["candidates"] == 3 and pol.plan_info["fallback"]["clear"] == 2
+    # a clear peak: no fallback asked; a detector without accepts_more, or fallback 0: none either
+    asked.clear()
+    short = Grasp(u, v, 0.0, 0.06 * px, 0.06 * px, 0.9)
+    pol2 = DetectorPolicy(lambda rgb, depth, camera, more=None: asked.append(more) or [short], "c",
+                          clearance=ClearanceConfig())
+    pol2.detect.accepts_more = True
+    assert len(pol2.plan(obs, None)) == 1 and asked == [None] and "fallback" not in pol2.plan_info
+    for p in (DetectorPolicy(lambda rgb, depth, camera: [long_side], "n", clearance=ClearanceConfig()),
+              DetectorPolicy(detect, "z", clearance=ClearanceConfig(fallback=0))):
+        assert [round(g.quality, 2) for g in p.plan(obs, None)] == [0.9] and "fallback" not in p.plan_info
+
+
 def test_a_real_trial_tries_the_grasp_whose_fingers_clear_the_object(tmp_path):
     """The bench with --check-fingers: a plug-in's best grasp opens 5 mm over the object (its fingers land
     on it), its second opens 80 mm; the check executes the second, without it the first is executed."""

@@ -4,7 +4,7 @@ import pytest
 import torch
 
 from simgrasp.grasp import Grasp, angle_diff, grasp_targets, grasp_to_rect, is_correct
-from simgrasp.grasp.decode import decode, find_peaks
+from simgrasp.grasp.decode import DENSE_SPACING, decode, find_peaks
 
 S, SCALE = 224, 112.0
 
@@ -79,6 +79,26 @@ def test_find_peaks_min_distance_and_threshold():
     flat = np.ones((64, 64), np.float32)  # a plateau yields well-separated peaks, not thousands
     p = find_peaks(flat, 100, min_distance=20)
     assert len(p) == 16  # rows/cols 0, 21, 42, 63: spaced > 20 px
+
+
+def test_dense_decoding_spreads_candidates_over_a_region_best_first():
+    # a ridge of Q: one local maximum, so the peaks give one grasp, the dense candidates several
+    q = np.zeros((64, 64), np.float32)
+    q[30, 10:50] = np.linspace(0.9, 0.3, 40)
+    assert find_peaks(q, 10, min_distance=20, threshold=0.2).tolist() == [[30, 10]]
+    p = find_peaks(q, 10, min_distance=4, threshold=0.2, local=False)
+    assert p[:, 0].tolist() == [30] * 8 and p[:, 1].tolist() == [10, 15, 20, 25, 30, 35, 40, 45]
+    a = Grasp(20, 32, 0.3, 30, 12, length=10)
+    t = grasp_targets(rects(a), (64, 64), 64.0)
+    peaks = decode(t["q"], t["cos"], t["sin"], t["width"], 64.0, n_grasps=20, sigma=0)
+    dense = decode(t["q"], t["cos"], t["sin"], t["width"], 64.0, n_grasps=20, sigma=0, dense=True)
+    assert len(peaks) == 1 and len(dense) > 1
+    assert all(d.quality <= dense[0].quality for d in dense)
+    for d in dense:  # every dense candidate carries the region's angle and width, spaced apart
+        assert angle_diff(d.angle, a.angle) < 1e-5 and d.width_open == pytest.approx(30, rel=1e-5)
+    xy = np.array([[d.x, d.y] for d in dense])
+    gaps = np.abs(xy[:, None] - xy[None]).max(axis=2) + np.eye(len(xy)) * 99
+    assert gaps.min() > DENSE_SPACING
 
 
 def test_decode_accepts_torch_and_batch_axes():

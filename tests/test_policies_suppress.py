@@ -71,6 +71,31 @@ def test_network_q_is_suppressed_so_the_next_best_grasp_comes_up():
     assert (same.x, same.y) == (top.x, top.y)
 
 
+def test_the_benchmark_network_detector_suppresses_inside_its_q_map(tmp_path):
+    """The policy's detector for a shipped network must take the failed regions (a regression of the
+    layering refactor bf33e60 dropped them: --suppress-failed then only filtered the five peaks)."""
+    import torch
+
+    from simgrasp.nets.checkpoint import Checkpoint, save_checkpoint
+    from simgrasp.nets.detector import network_detector
+    from simgrasp.nets.registry import ModelConfig, build_model
+    from simgrasp.plugin import DetectorCamera
+
+    cfg = ModelConfig.from_dict({"name": "ggcnn", "input_mode": "rgbd"})
+    torch.manual_seed(0)
+    path = tmp_path / "net.pt"
+    save_checkpoint(path, Checkpoint(model=cfg, input_size=64, preprocess={"mode": "rgbd", "output_size": 64},
+                                     state_dict=build_model(cfg).state_dict()))
+    detect = network_detector(path, n=1)  # the global maximum: an untrained net has no peak above 0.2
+    assert detect.accepts_suppress
+    obs = _Obs()
+    camera = DetectorCamera.build(obs.camera, None)
+    top = detect(obs.rgb, obs.depth, camera)[0]
+    r = 0.02 * obs.camera.fx / 0.7
+    nxt = detect(obs.rgb, obs.depth, camera, suppress=[(top.x, top.y, r)])[0]
+    assert np.hypot(nxt.x - top.x, nxt.y - top.y) > r - 7.5
+
+
 def _episode(tmp_path, name, *extra):
     (tmp_path / "two_spots.py").write_text(
         "from simgrasp.grasp.grasp import Grasp\n"

@@ -24,7 +24,11 @@ policy is given: the depth, the camera it is told and the table height.
 
 :func:`order_by_clearance` keeps a policy's order but moves the grasps with a
 blocked finger behind the clear ones; none is dropped, so a policy with no
-clear grasp still executes its best, as without the check.
+clear grasp still executes its best, as without the check.  Most single objects
+get one peak from a network, so when every grasp is blocked the policy asks the
+detector for dense candidates (other positions of the same Q regions,
+:func:`simgrasp.grasp.decode.decode` with ``dense``) and tries the clear ones
+first (:meth:`simgrasp.policies.image.DetectorPolicy.plan`).
 """
 from __future__ import annotations
 
@@ -54,8 +58,12 @@ class ClearanceConfig:
     #: Tallest surface searched for (m above the table): bounds the image window read per finger;
     #: taller than every object of the shipped sets (the YCB pitcher is 0.24 m).
     max_height: float = 0.35
+    #: Dense candidates asked of a detector that ``accepts_more`` when every grasp it proposed is
+    #: blocked (0: no fallback): enough to cover a grasp region at the decoder's spacing
+    #: (:data:`simgrasp.grasp.decode.DENSE_SPACING`), few enough that the check stays cheap.
+    fallback: int = 20
 
-    def to_dict(self) -> dict[str, float]:
+    def to_dict(self) -> dict[str, float | int]:
         return asdict(self)
 
 

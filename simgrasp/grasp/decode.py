@@ -2,7 +2,13 @@
 
 Q is smoothed by a Gaussian; one grasp is the global maximum (figure 4b);
 several are the local maxima of Q above ``threshold`` that are at least
-``min_distance`` pixels apart, one per grasp region (figure 4a).  The angle is
+``min_distance`` pixels apart, one per grasp region (figure 4a).  *Dense*
+decoding (``dense=True``) drops the local-maximum condition: every pixel above
+``threshold`` is a candidate, kept greedily best first at least
+:data:`DENSE_SPACING` pixels apart, so one grasp region yields several grasps
+(other positions along it, the angles and widths predicted there), as VGN takes
+every voxel above its threshold; the finger check falls back on them
+(:mod:`simgrasp.grasp.clearance`).  The angle is
 atan2(sin 2phi, cos 2phi) / 2 at the peak, the opening width ``width *
 width_scale`` pixels (``width_scale`` from the model's configuration, the
 value the targets were made with).  ``width_close`` is ``width_open``: a
@@ -42,6 +48,12 @@ class DecodeSettings:
 
 _DEFAULT = DecodeSettings()
 
+#: Spacing (network px) of dense candidates: about 10 mm on the benchmark camera's crop (2.6 mm per
+#: network px at the table's 0.69 m), half a finger pad's 21 mm (:data:`simgrasp.hand.FINGER_WIDTH`),
+#: so neighbours differ by more than the grasp conversion's error and a handful covers a grasp
+#: region.  A design choice, set before any run that uses it.
+DENSE_SPACING = 4
+
 
 def _as_map(m, name: str) -> np.ndarray:
     if hasattr(m, "detach"):  # torch tensor
@@ -62,11 +74,17 @@ def smooth_quality(q, sigma: float = _DEFAULT.sigma) -> np.ndarray:
     return cv2.GaussianBlur(q, (0, 0), sigmaX=float(sigma), sigmaY=float(sigma), borderType=cv2.BORDER_REFLECT)
 
 
-def find_peaks(q: np.ndarray, n: int, min_distance: int = 20, threshold: float = 0.2) -> np.ndarray:
-    """Up to ``n`` local maxima (rows, cols) of ``q`` >= ``threshold``, >= ``min_distance`` px apart, best first."""
-    k = 2 * int(min_distance) + 1
-    dil = cv2.dilate(q, np.ones((k, k), np.uint8))
-    rr, cc = np.nonzero((q >= dil) & (q >= threshold))
+def find_peaks(q: np.ndarray, n: int, min_distance: int = 20, threshold: float = 0.2,
+               local: bool = True) -> np.ndarray:
+    """Up to ``n`` local maxima (rows, cols) of ``q`` >= ``threshold``, >= ``min_distance`` px apart, best first.
+
+    ``local=False``: any pixel >= ``threshold``, not only local maxima (dense decoding).
+    """
+    keep = q >= threshold
+    if local:
+        k = 2 * int(min_distance) + 1
+        keep &= q >= cv2.dilate(q, np.ones((k, k), np.uint8))
+    rr, cc = np.nonzero(keep)
     order = np.argsort(-q[rr, cc], kind="stable")
     rr, cc = rr[order], cc[order]
     # plateaus give several equal maxima close together: keep the best, drop its neighbours, repeat
@@ -99,7 +117,8 @@ def centre_of_plateau(q: np.ndarray, r: int, c: int, tol: float = 1e-3, radius: 
 
 def decode(q, cos, sin, width, width_scale: float, n_grasps: int = 1, sigma: float = _DEFAULT.sigma,
            min_distance: int = _DEFAULT.min_distance, threshold: float = _DEFAULT.threshold,
-           jaw_ratio: float = _DEFAULT.jaw_ratio, jaw_length: float | None = _DEFAULT.jaw_length) -> list[Grasp]:
+           jaw_ratio: float = _DEFAULT.jaw_ratio, jaw_length: float | None = _DEFAULT.jaw_length,
+           dense: bool = False) -> list[Grasp]:
     """Grasps from the four output maps (each (H, W), (1, H, W) or (1, 1, H, W); numpy or torch).
 
     ``n_grasps == 1``: the global maximum of smoothed Q, always returned (an
@@ -109,7 +128,9 @@ def decode(q, cos, sin, width, width_scale: float, n_grasps: int = 1, sigma: flo
     ``jaw_length`` px when given (a gripper whose jaws have one size, as in
     simgrasp's own data), else ``jaw_ratio * width_open`` (the GG-CNN /
     GR-ConvNet convention for hand-labelled data).  A peak on a flat top (within 1e-3) is moved
-    to the top's middle (:func:`centre_of_plateau`).
+    to the top's middle (:func:`centre_of_plateau`).  ``dense``: up to ``n_grasps`` pixels above
+    ``threshold``, :data:`DENSE_SPACING` px apart, not only maxima, and none moved (a pixel below
+    the top is no plateau's middle).
     """
     qs = smooth_quality(q, sigma)
     c, s, w = _as_map(cos, "cos"), _as_map(sin, "sin"), _as_map(width, "width")
@@ -117,7 +138,9 @@ def decode(q, cos, sin, width, width_scale: float, n_grasps: int = 1, sigma: flo
         raise ValueError(f"map shapes differ: q {qs.shape}, cos {c.shape}, sin {s.shape}, width {w.shape}")
     if n_grasps < 1:
         return []
-    if n_grasps == 1:
+    if dense:
+        peaks = find_peaks(qs, n_grasps, DENSE_SPACING, threshold, local=False)
+    elif n_grasps == 1:
         i = int(np.argmax(qs))
         peaks = np.array([[i // qs.shape[1], i % qs.shape[1]]])
     else:
@@ -125,7 +148,7 @@ def decode(q, cos, sin, width, width_scale: float, n_grasps: int = 1, sigma: flo
     out = []
     seen = set()
     for r, col in peaks:
-        r, col = centre_of_plateau(qs, int(r), int(col))
+        r, col = (int(r), int(col)) if dense else centre_of_plateau(qs, int(r), int(col))
         if (r, col) in seen:
             continue
         seen.add((r, col))

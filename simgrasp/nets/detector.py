@@ -49,15 +49,16 @@ class GraspDetectorFn(Protocol):
 
 
 def decode_maps(maps: dict[str, np.ndarray], width_scale: float, decode_kw: dict | None = None, n: int = 1,
-                b: int = 0) -> list[Grasp]:
+                b: int = 0, dense: bool = False) -> list[Grasp]:
     """Up to ``n`` grasps (best first, network pixels) from item ``b`` of a batch of network maps.
 
     The one route from a network's output to grasps: :meth:`Detector.grasps` (the benchmark and
     users) and evaluation (:mod:`simgrasp.nets.evaluate`) both decode through it.  ``decode_kw``:
-    the checkpoint's decoding settings (keyword arguments of :func:`simgrasp.grasp.decode.decode`).
+    the checkpoint's decoding settings (keyword arguments of :func:`simgrasp.grasp.decode.decode`);
+    ``dense``: :func:`~simgrasp.grasp.decode.decode`'s dense candidates instead of its peaks.
     """
     gs = decode(maps["q"][b], maps["cos"][b], maps["sin"][b], maps["width"][b], width_scale, n_grasps=n,
-                **(decode_kw or {}))
+                dense=dense, **(decode_kw or {}))
     for g in gs:  # linear heads are not bounded; Grasp.quality is in [0, 1]
         g.quality = min(max(g.quality, 0.0), 1.0)
     return gs
@@ -126,18 +127,21 @@ class Detector:
             out = self._forward(t)
         return {k: v.contiguous().numpy() for k, v in out.items()}
 
-    def grasps(self, maps: dict[str, np.ndarray], prep: Preprocessed | None, n: int = 1, b: int = 0) -> list[Grasp]:
+    def grasps(self, maps: dict[str, np.ndarray], prep: Preprocessed | None, n: int = 1, b: int = 0,
+               dense: bool = False) -> list[Grasp]:
         """Decode item ``b`` of a batch of maps; in source pixels when ``prep`` is given, else network pixels."""
-        gs = decode_maps(maps, self.cfg.width_scale, self.decode_kw, n=n, b=b)
+        gs = decode_maps(maps, self.cfg.width_scale, self.decode_kw, n=n, b=b, dense=dense)
         return gs if prep is None else [prep.grasp_to_source(g) for g in gs]
 
     def __call__(self, rgb: np.ndarray | None, depth: np.ndarray | None, K: np.ndarray | None = None,
-                 n: int = 1, suppress=None) -> list[Grasp]:
+                 n: int = 1, suppress=None, dense: bool = False) -> list[Grasp]:
         """Up to ``n`` grasps (best first) in the pixels of the given images.
 
         ``suppress``: discs ``(x, y, radius)`` in source pixels where Q is set to
         its minimum before decoding (:mod:`simgrasp.policies.suppress`: the
         regions of failed grasps), so the best grasp outside them comes up.
+        ``dense``: every pixel above the threshold is a candidate, not only Q's
+        peaks (:func:`simgrasp.grasp.decode.decode`).
         """
         prep = self.prepare(rgb, depth)
         maps = self.maps(prep.x)
@@ -148,7 +152,7 @@ class Detector:
             maps = dict(maps)
             maps["q"] = maps["q"].copy()
             maps["q"][0, 0] = suppress_map(maps["q"][0, 0], regions)
-        return self.grasps(maps, prep, n)
+        return self.grasps(maps, prep, n, dense=dense)
 
     def timed(self, rgb, depth, n: int = 1) -> tuple[list[Grasp], dict[str, float]]:
         """The same call, with the seconds spent in each stage."""
@@ -164,12 +168,20 @@ class Detector:
 
 def network_detector(checkpoint: str | Path, n: int = 5) -> Callable[..., list[Grasp]]:
     """A checkpoint's detector as a policy's ``detect(rgb, depth, camera)`` (the policy receives it:
-    :class:`simgrasp.policies.image.DetectorPolicy` knows no network), the same call users make."""
+    :class:`simgrasp.policies.image.DetectorPolicy` knows no network), the same call users make.
+
+    It takes the policy's two optional keywords, and says so (``accepts_suppress``, ``accepts_more``):
+    ``suppress``, failed grasps' image discs, left out of Q before decoding; ``more``, a number of dense
+    candidates to return instead of the ``n`` peaks (the finger check's fallback).
+    """
     det = Detector.from_checkpoint(checkpoint)
 
-    def detect(rgb: np.ndarray, depth: np.ndarray, camera) -> list[Grasp]:
-        return list(det(rgb, depth, K=np.array(camera.K), n=n))
+    def detect(rgb: np.ndarray, depth: np.ndarray, camera, suppress=None, more: int | None = None) -> list[Grasp]:
+        return list(det(rgb, depth, K=np.array(camera.K), n=int(more) if more else n, suppress=suppress,
+                        dense=bool(more)))
 
+    detect.accepts_suppress = True  # type: ignore[attr-defined]
+    detect.accepts_more = True  # type: ignore[attr-defined]
     return detect
 
 

@@ -91,5 +91,9 @@ class Policy(ABC):
         """
         # a policy that uses_history takes the extra keyword (DetectorPolicy with suppression)
         proposed = self.propose(obs, cell, history=history) if self.uses_history else self.propose(obs, cell)  # type: ignore[call-arg]
+        return self.finish(proposed)
+
+    def finish(self, proposed: list[WorldGrasp]) -> list[WorldGrasp]:
+        """Proposed grasps sorted by quality, best first, with the protocol's width rule applied."""
         grasps = sorted(proposed, key=lambda g: -float(g.quality))
         return [apply_width(g, self.width, self.mu) for g in grasps]

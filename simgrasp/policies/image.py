@@ -65,7 +65,9 @@ class DetectorPolicy(Policy):
     out the image regions of the episode's failed grasps (off by default).
     ``clearance``: a :class:`~simgrasp.grasp.clearance.ClearanceConfig` to try the
     grasps whose open fingers would land on the observed surface last (off by
-    default); what it found is :attr:`plan_info`.
+    default); when every grasp is blocked and the detector ``accepts_more``, its
+    dense candidates that are clear go first (the fallback); what it found is
+    :attr:`plan_info`.
     """
 
     def __init__(self, detect: Detect, name: str, mu: float = DEFAULT_MU, width: str = "adaptive",
@@ -81,7 +83,11 @@ class DetectorPolicy(Policy):
     def uses_history(self) -> bool:
         return self.suppress is not None
 
-    def propose(self, obs: Any, cell: Any = None, history: Sequence[dict] | None = None) -> list[WorldGrasp]:
+    def propose(self, obs: Any, cell: Any = None, history: Sequence[dict] | None = None,
+                more: int | None = None) -> list[WorldGrasp]:
+        """The detector's grasps in the world; ``more``: its dense candidates instead (a detector that
+        ``accepts_more``: the finger check's fallback)."""
+        kw = {"more": int(more)} if more else {}
         workspace = getattr(obs, "workspace", None) or getattr(cell, "workspace", None)
         camera = DetectorCamera.build(obs.camera, workspace)
         failed = []
@@ -89,9 +95,9 @@ class DetectorPolicy(Policy):
             failed = failed_points(history, self.suppress)
         if failed and getattr(self.detect, "accepts_suppress", False):
             regions = image_regions(failed, obs.camera, obs.depth, self.suppress.radius_m)
-            grasps = checked_grasps(self.detect(obs.rgb, obs.depth, camera, suppress=regions), self.name)
+            grasps = checked_grasps(self.detect(obs.rgb, obs.depth, camera, suppress=regions, **kw), self.name)
         else:
-            grasps = checked_grasps(self.detect(obs.rgb, obs.depth, camera), self.name)
+            grasps = checked_grasps(self.detect(obs.rgb, obs.depth, camera, **kw), self.name)
         table_z = getattr(getattr(cell, "workspace", None), "table_z", None)
         out = []
         for g in grasps:
@@ -106,7 +112,10 @@ class DetectorPolicy(Policy):
         """The grasps with the protocol's widths; with ``clearance`` the blocked ones last.
 
         The check runs on the executed widths (after the width rule: ``--width fixed`` opens 80 mm
-        whatever was proposed), on the observation's depth and the camera the policy is told.
+        whatever was proposed), on the observation's depth and the camera the policy is told.  When
+        it blocks every grasp, the detector's dense candidates (``clearance.fallback`` of them, if it
+        ``accepts_more``) are checked the same way and the clear ones put first, best first; the
+        blocked candidates are dropped and the policy's own grasps follow, as ordered before.
         """
         self.plan_info = None
         grasps = super().plan(obs, cell, history=history)
@@ -115,7 +124,18 @@ class DetectorPolicy(Policy):
         table_z = getattr(getattr(obs, "workspace", None) or getattr(cell, "workspace", None), "table_z", None)
         if table_z is None or not grasps:
             return grasps
-        grasps, self.plan_info = order_by_clearance(grasps, obs.depth, obs.camera, float(table_z), self.clearance)
+        tz = float(table_z)
+        grasps, info = order_by_clearance(grasps, obs.depth, obs.camera, tz, self.clearance)
+        if info["fingers_blocked"] == len(grasps) and self.clearance.fallback \
+                and getattr(self.detect, "accepts_more", False):
+            more = self.propose(obs, cell, history=history if self.uses_history else None,
+                                more=self.clearance.fallback)
+            more, extra = order_by_clearance(self.finish(more), obs.depth, obs.camera, tz, self.clearance)
+            clear = more[:len(more) - extra["fingers_blocked"]]
+            info["fallback"] = {"candidates": len(more), "clear": len(clear),
+                                "finger_blocked_share": extra["finger_blocked_share"]}
+            grasps = clear + grasps
+        self.plan_info = info
         return grasps
 
 
