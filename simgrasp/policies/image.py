@@ -116,6 +116,9 @@ class DetectorPolicy(Policy):
         it blocks every grasp, the detector's dense candidates (``clearance.fallback`` of them, if it
         ``accepts_more``) are checked the same way and the clear ones put first, best first; the
         blocked candidates are dropped and the policy's own grasps follow, as ordered before.
+        :attr:`plan_info` is :func:`~simgrasp.grasp.clearance.order_by_clearance`'s record of the
+        policy's own grasps, plus ``fallback`` (candidates asked, how many were clear, their shares)
+        when it was used; the executed grasp's ``rank`` counts in the returned list.
         """
         self.plan_info = None
         grasps = super().plan(obs, cell, history=history)
