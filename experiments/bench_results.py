@@ -7,7 +7,9 @@ Each experiment (experiments/configs/bench.json) runs into runs/experiments/NAME
 (resumable: start the same command again after an interruption), then the
 small files are copied to experiments/results/NAME: report.md, summary.json,
 config.json, timing.json, plots/, the pictures report.md shows, and
-trials.jsonl when it is under 1 MB.
+trials.jsonl when it is under 1 MB.  The trial-by-trial analyses made from the
+committed runs (:data:`ANALYSES`) are regenerated after each export, so none
+goes stale behind a re-made run.
 """
 from __future__ import annotations
 
@@ -25,6 +27,26 @@ MAX_TRIALS_BYTES = 1 << 20
 #: Runs whose self-contained report.html (tables, plots, pictures, example films) is committed: the
 #: default run only, so that the results stay a few MB in git.
 HTML_RUNS = {"single-edinet", "single-edinet-ycb50"}
+
+
+#: Reports computed from the committed trials.jsonl files (each script's ``main(argv)``, default arguments).
+ANALYSES = ("width_anatomy", "width_vs_fixed", "ceiling_gap")
+
+
+def write_analyses() -> list[str]:
+    """Regenerate :data:`ANALYSES`; one that lacks its runs is left as it is and named in the result."""
+    import importlib
+
+    sys.path.insert(0, str(ROOT / "experiments"))
+    skipped = []
+    for name in ANALYSES:
+        try:
+            rc = importlib.import_module(name).main([])
+        except SystemExit as exc:  # a run it reads is not committed yet
+            rc = exc.code
+        if rc:
+            skipped.append(name)
+    return skipped
 
 
 def export(run: Path, dest: Path) -> None:
@@ -105,6 +127,8 @@ def main() -> int:
         export(run, ROOT / "experiments" / "results" / name)
         print(f"exported {name} -> experiments/results/{name}")
         write_index(ROOT / "experiments" / "results")
+        for skipped in write_analyses():
+            print(f"{skipped}.py: not regenerated (a run it reads is missing)", file=sys.stderr)
     return 0
 
 
