@@ -29,6 +29,12 @@ get one peak from a network, so when every grasp is blocked the policy asks the
 detector for dense candidates (other positions of the same Q regions,
 :func:`simgrasp.grasp.decode.decode` with ``dense``) and tries the clear ones
 first (:meth:`simgrasp.policies.image.DetectorPolicy.plan`).
+
+What it does not see, measured on the committed ycb50 finger-check run
+(``experiments/results/ceiling_gap.md``): a thin wall under a finger (a cup's or
+a mug's rim) is a small share of the footprint, and a part lying flat lower than
+``table_margin`` (scissors, a spatula) is table to it, so every failure there
+along a jaw line wider than the hand was executed as clear.
 """
 from __future__ import annotations
 
