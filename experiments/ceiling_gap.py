@@ -54,13 +54,22 @@ def offset_mm(r: dict, ref: dict) -> float | None:
     return 1e3 * float(np.hypot(*(np.asarray(g["position"][:2]) - np.asarray(h["position"][:2]))))
 
 
+def yaw_gap_deg(r: dict, ref: dict) -> float | None:
+    """Angle (deg, 0-90) between two records' jaw lines: a parallel-jaw grasp is the same turned 180 deg."""
+    g, h = r.get("grasp"), ref.get("grasp")
+    if not g or not h:
+        return None
+    d = abs(float(g["yaw"]) - float(h["yaw"])) % np.pi
+    return float(np.degrees(min(d, np.pi - d)))
+
+
 def _classes(recs: dict[str, dict], ids=None) -> Counter:
     return Counter(failure_class(r) for k, r in recs.items() if (ids is None or k in ids) and not r.get("success"))
 
 
 def _med(v: list) -> str:
     v = [x for x in v if x is not None]
-    return f"{statistics.median(v):.0f}" if v else "-"
+    return str(int(round(statistics.median(v)))) if v else "-"  # int: never "-0"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -103,7 +112,8 @@ def main(argv: list[str] | None = None) -> int:
 
     first = a.runs[0]
     recs = runs[first]
-    per = defaultdict(lambda: {"n": 0, "o": 0, "p": 0, "why": Counter(), "off_fail": [], "off_ok": []})
+    per = defaultdict(lambda: {"n": 0, "o": 0, "p": 0, "why": Counter(), "off_fail": [], "off_ok": [], "yaw_fail": [],
+                                "wo_fail": []})
     for k in sorted(orc):
         o, r = orc[k], recs[k]
         d = per[o["object"]]
@@ -114,25 +124,29 @@ def main(argv: list[str] | None = None) -> int:
             (d["off_ok"] if r.get("success") else d["off_fail"]).append(offset_mm(r, o))
             if not r.get("success"):
                 d["why"][failure_class(r)] += 1
+                d["yaw_fail"].append(yaw_gap_deg(r, o))
+                if r.get("grasp") and o.get("grasp"):
+                    d["wo_fail"].append(1e3 * (r["grasp"]["width_open"] - o["grasp"]["width_open"]))
     lost = sum(sum(d["why"].values()) for d in per.values())
     off_fail = [x for d in per.values() for x in d["off_fail"]]
     off_ok = [x for d in per.values() for x in d["off_ok"]]
     lines += ["", f"## {first}, object by object", "",
-              f"{lost} trials the oracle lifts and {first} does not. The last two columns: median distance (mm, in "
-              "the table plane) from the run's executed grasp to the oracle's lifting grasp of the same trial, for "
-              f"those trials and for the run's successes (all trials: {_med(off_fail)} and {_med(off_ok)} mm). An "
-              "object has more than one good grasp, so a distance says how far from a known good one the run "
-              "went, not that the run's grasp was bad. Objects where the run loses nothing to the oracle are left "
-              "out.", "",
-              "| object | trials | oracle | run | oracle lifts, run fails: class | distance, those (mm) | "
-              "distance, run's successes (mm) |", "|---|---|---|---|---|---|---|"]
+              f"{lost} trials the oracle lifts and {first} does not. Beside their classes, medians over those trials "
+              "of how the run's executed grasp differs from the oracle's lifting grasp of the same trial: the "
+              "distance in the table plane, the angle between the jaw lines, and the opening (run minus oracle); "
+              "then the distance for the run's successes (over all objects: "
+              f"{_med(off_fail)} mm for the lost trials, {_med(off_ok)} mm for the successes). An object has more "
+              "than one good grasp, so a difference says how far from a known good one the run went, not that the "
+              "run's grasp was bad. Objects where the run loses nothing to the oracle are left out.", "",
+              "| object | trials | oracle | run | oracle lifts, run fails: class | distance (mm) | angle (deg) | "
+              "opening, run - oracle (mm) | distance, run's successes (mm) |", "|---|---|---|---|---|---|---|---|---|"]
     for name in sorted(per, key=lambda k: (-sum(per[k]["why"].values()), k)):
         d = per[name]
         if not d["why"]:
             continue
         lines.append(f"| {name} | {d['n']} | {d['o']} | {d['p']} | "
                      + ", ".join(f"{k} {v}" for k, v in d["why"].most_common())
-                     + f" | {_med(d['off_fail'])} | {_med(d['off_ok'])} |")
+                     + f" | {_med(d['off_fail'])} | {_med(d['yaw_fail'])} | {_med(d['wo_fail'])} | {_med(d['off_ok'])} |")
     Path(a.out).write_text("\n".join(lines) + "\n")
     print(a.out)
     return 0
