@@ -17,6 +17,8 @@ comes from the simulated contacts and poses:
   normal force, what ``mj_contactForce`` returns);
 * ``collision`` / ``table_contact``: any robot geom touched a non-target
   object / the table from the start of the approach to the end of closing;
+  ``extra["touched_by_hand_or_arm"]`` names the objects a geom other than the
+  fingers' touched (the hand's housing, an arm link), present only when one did;
 * squeeze on an object = min over the two fingers of the summed normal force
   that finger's geoms exert on it (a squeeze needs both jaws);
 * the gripper closes towards w_c with the trial's grasp force F_max
@@ -571,6 +573,8 @@ class Cell:
         out.damage = bool(damaged.any())
         out.extra["damaged"] = [self._names[i] for i in np.flatnonzero(damaged)]
         out.extra["touched"] = [self._names[i] for i in np.flatnonzero(mon.robot_touch)]
+        if mon.body_touch.any():  # only when it happened: records of finger-only contact stay as they were
+            out.extra["touched_by_hand_or_arm"] = [self._names[i] for i in np.flatnonzero(mon.body_touch)]
         out.extra["squeeze_at_close"] = float(squeeze_at_close[ti]) if ti is not None else 0.0
         if ti is not None:
             out.peak_squeeze_force = float(mon.peak_squeeze[ti])

@@ -31,6 +31,7 @@ class _Reference:
         self.t = t
         n = t.n_obj
         self.robot_touch, self.table_touch = np.zeros(n, bool), False
+        self.body_touch = np.zeros(n, bool)
         self.peak_force, self.peak_squeeze, self.squeeze = np.zeros(n), np.zeros(n), np.zeros(n)
 
     def update(self, data, collide, watch):
@@ -45,6 +46,7 @@ class _Reference:
             touch = rob & (o >= 0)
             if touch.any():
                 self.robot_touch[o[touch]] = True
+                self.body_touch[o[(kind == ROBOT) & (o >= 0)]] = True
             if not self.table_touch:
                 self.table_touch = bool((rob & (kind[:, ::-1] == TABLE)).any())
         if not watch:
@@ -82,7 +84,7 @@ def _side_by_side(cell, grasp, target, collide_until):
         ref.update(cell.data, collide, True)
         lean.update(cell.data, collide, True)
         steps[0] += 1
-        for k in ("robot_touch", "peak_force", "peak_squeeze", "squeeze"):
+        for k in ("robot_touch", "body_touch", "peak_force", "peak_squeeze", "squeeze"):
             assert np.array_equal(getattr(ref, k), getattr(lean, k)), (k, steps[0])
         assert ref.table_touch == lean.table_touch
 
@@ -118,3 +120,23 @@ def test_lean_monitor_matches_the_reference_on_a_flex_object(monitor_pass):
         assert ref.peak_squeeze[0] > 1.0
     finally:
         cell.close()
+
+
+def test_a_tall_neighbour_under_the_hand_is_touched_by_the_hand_not_the_fingers():
+    """A 24 cm post 9 cm from a small box, along the jaw line: the open fingers (outer faces 61 mm from the
+    centre) pass beside it, the hand's housing (205 mm long, its underside about 0.1 m above the
+    fingertips) comes down on it.  A post across the jaw line, 9 cm off, is touched by nothing."""
+    post = ObjectSpec("post", [Part("box", size=(0.015, 0.015, 0.12), pos=(0, 0, 0.12))], mass=0.3,
+                      friction=0.8)
+    for offset, hit in (((0.09, 0.0), True), ((0.0, 0.09), False)):
+        cell = Cell([box(), post])
+        try:
+            cell.set_object_pose("box", (0.5, 0.0, cell.resting_height("box")))
+            cell.set_object_pose("post", (0.5 + offset[0], offset[1], cell.resting_height("post")))
+            assert cell.settle(1.0)
+            out = cell.execute(WorldGrasp(np.array([0.5, 0.0, 0.03]), 0.0, 0.08, 0.02), "box")
+            assert out.collision == hit
+            assert ("post" in out.extra.get("touched_by_hand_or_arm", [])) == hit
+            assert "box" not in out.extra.get("touched_by_hand_or_arm", [])  # the fingers held it
+        finally:
+            cell.close()

@@ -10,6 +10,8 @@ block is its normal force, what ``mj_contactForce`` returns.
 :class:`ContactMonitor` folds a step's contacts into per-trial statistics:
 
 * ``robot_touch`` / ``table_touch``: a robot geom touched an object / the table;
+  ``body_touch``: a robot geom other than the fingers' (the hand's housing, the arm) touched
+  the object, so a report can tell a finger landing on a neighbour from the hand hitting it;
 * ``peak_force``: per object, the largest summed normal force between it and
   any one other body (summing per body makes it independent of how many
   contact points MuJoCo uses for one face);
@@ -138,6 +140,7 @@ class _Plan:
     """
 
     touch: np.ndarray  # object indices a robot geom touches
+    body_touch: np.ndarray  # object indices a robot geom other than a finger's touches
     table: bool  # a robot geom touches the table
     rows: np.ndarray  # contact index of every (object side) row, in (contact, side) order
     obj: list  # object index of each row
@@ -158,6 +161,7 @@ def _plan(table: ContactTable, data: mujoco.MjData) -> _Plan:
     rob = (kind >= ROBOT) & (kind <= RIGHT)
     o = obj[:, ::-1]
     touch = np.unique(o[rob & (o >= 0)])
+    body_touch = np.unique(o[(kind == ROBOT) & (o >= 0)])
     tab = bool((rob & (kind[:, ::-1] == TABLE)).any())
     flat = obj.ravel()
     sel = np.flatnonzero(flat >= 0)
@@ -170,7 +174,7 @@ def _plan(table: ContactTable, data: mujoco.MjData) -> _Plan:
     _, first, pair = np.unique(key, return_index=True, return_inverse=True)
     pair = pair.ravel()
     left, right = np.flatnonzero(ok == LEFT), np.flatnonzero(ok == RIGHT)
-    return _Plan(touch, tab, sel // 2, ro.tolist(), pair.tolist(), ro[first].tolist(), ok.tolist(),
+    return _Plan(touch, body_touch, tab, sel // 2, ro.tolist(), pair.tolist(), ro[first].tolist(), ok.tolist(),
                  pair, ro[first], left, ro[left], right, ro[right])
 
 
@@ -180,6 +184,7 @@ class ContactMonitor:
 
     table: ContactTable
     robot_touch: np.ndarray = field(init=False)  # (n_obj,) a robot geom touched the object
+    body_touch: np.ndarray = field(init=False)  # (n_obj,) a robot geom other than a finger's did
     table_touch: bool = False
     peak_force: np.ndarray = field(init=False)  # (n_obj,) max per-body summed normal force
     peak_squeeze: np.ndarray = field(init=False)  # (n_obj,) max of min(left, right)
@@ -188,6 +193,7 @@ class ContactMonitor:
     def __post_init__(self) -> None:
         n = self.table.n_obj
         self.robot_touch = np.zeros(n, bool)
+        self.body_touch = np.zeros(n, bool)
         self.peak_force = np.zeros(n)
         self.peak_squeeze = np.zeros(n)
         self.squeeze = np.zeros(n)
@@ -222,6 +228,8 @@ class ContactMonitor:
             self._touched_key = key
             if len(p.touch):
                 self.robot_touch[p.touch] = True
+                if len(p.body_touch):
+                    self.body_touch[p.body_touch] = True
             self.table_touch = self.table_touch or p.table
         if not watch:
             return
