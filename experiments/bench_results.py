@@ -35,13 +35,17 @@ ANALYSES = ("width_anatomy", "width_vs_fixed", "ceiling_gap")
 
 def write_analyses() -> list[str]:
     """Regenerate :data:`ANALYSES`; one that lacks its runs is left as it is and named in the result."""
+    import contextlib
     import importlib
+    import io
 
-    sys.path.insert(0, str(ROOT / "experiments"))
+    if str(ROOT / "experiments") not in sys.path:
+        sys.path.insert(0, str(ROOT / "experiments"))
     skipped = []
     for name in ANALYSES:
         try:
-            rc = importlib.import_module(name).main([])
+            with contextlib.redirect_stdout(io.StringIO()):  # they print what they wrote; the export says enough
+                rc = importlib.import_module(name).main([])
         except SystemExit as exc:  # a run it reads is not committed yet
             rc = exc.code
         if rc:
