@@ -12,7 +12,6 @@ table plane) the run's grasp was from the oracle's lifting one.
 from __future__ import annotations
 
 import argparse
-import json
 import statistics
 import sys
 from collections import Counter, defaultdict
@@ -23,6 +22,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 from simgrasp.bench.failures import CLASSES, failure_class  # noqa: E402
+from simgrasp.grasp.rect import angle_diff  # noqa: E402
+from simgrasp.runner import read_results  # noqa: E402
 
 RESULTS = ROOT / "experiments" / "results"
 DEFAULT_RUNS = ["single-edinet-ycb50", "single-edinet-fingers-ycb50", "single-edinet-fixed-ycb50", "single-ggcnn-ycb50"]
@@ -32,7 +33,7 @@ def _records(name: str) -> dict[str, dict]:
     path = RESULTS / name / "trials.jsonl"
     if not path.is_file():
         raise SystemExit(f"ceiling_gap: {path} is missing (run python experiments/bench_results.py {name})")
-    return {r["id"]: r for r in (json.loads(line) for line in path.read_text().splitlines() if line.strip())}
+    return read_results(path)
 
 
 def same_trials(a: dict[str, dict], b: dict[str, dict]) -> bool:
@@ -59,8 +60,7 @@ def yaw_gap_deg(r: dict, ref: dict) -> float | None:
     g, h = r.get("grasp"), ref.get("grasp")
     if not g or not h:
         return None
-    d = abs(float(g["yaw"]) - float(h["yaw"])) % np.pi
-    return float(np.degrees(min(d, np.pi - d)))
+    return float(np.degrees(angle_diff(g["yaw"], h["yaw"])))
 
 
 def _classes(recs: dict[str, dict], ids=None) -> Counter:

@@ -8,7 +8,7 @@ the opening and closing differ (adaptive: the network's w_o and w_c = mu w_o; fi
 80 mm and a full close).  Each trial the two settle differently is put in one class from the
 failing run's record (:func:`simgrasp.bench.failures.failure_class`: e.g. *opening too narrow*,
 w_o at most the object's width along the executed jaw line, a finger lands on it; *closing too
-wide*, w_c at least that width, the fingers stop at w_c with no squeeze).  A second table sets the network's own
+wide*, w_c within 2 mm of that width or wider, the fingers stop at w_c with no squeeze).  A second table sets the network's own
 opening (before the hand's clip) beside what the label rule (:func:`simgrasp.datagen.labels.opening_for`,
 the rule the training labels were made with) gives for the object's width along the executed jaw line,
 by width bin.  Writes ``experiments/results/width_vs_fixed.md`` from the committed trials.jsonl files.
@@ -16,7 +16,6 @@ by width bin.  Writes ``experiments/results/width_vs_fixed.md`` from the committ
 from __future__ import annotations
 
 import argparse
-import json
 import statistics
 import sys
 from collections import Counter, defaultdict
@@ -28,6 +27,7 @@ from simgrasp.bench.failures import failure_class  # noqa: E402
 from simgrasp.datagen.labels import opening_for  # noqa: E402
 from simgrasp.hand import MAX_WIDTH  # noqa: E402
 from simgrasp.policies.oracle import OracleConfig  # noqa: E402
+from simgrasp.runner import read_results  # noqa: E402
 
 #: Bins (m) of the object's width along the executed jaw line for the opening table.
 WIDTH_BINS = (0.0, 0.02, 0.04, 0.06, 0.07, 0.08, float("inf"))
@@ -38,7 +38,7 @@ def _records(name: str) -> dict[str, dict]:
     path = RESULTS / name / "trials.jsonl"
     if not path.is_file():
         raise SystemExit(f"width_vs_fixed: {path} is missing (run python experiments/bench_results.py {name})")
-    return {r["id"]: r for r in (json.loads(line) for line in path.read_text().splitlines() if line.strip())}
+    return read_results(path)
 
 
 def opening_table(records: list[dict]) -> list[str]:

@@ -30,8 +30,7 @@ FIRM_MARGIN = 0.002
 
 #: Every class :func:`failure_class` returns, in its order of precedence.
 CLASSES = ("no grasp", "error", "damage", "collision", "jaw line misses the object", "wider than the hand",
-           "opening too narrow",
-           "closing too wide", "slid out of the jaws", "dropped in the lift", "other (slip)")
+           "opening too narrow", "closing too wide", "slid out of the jaws", "dropped in the lift", "other (slip)")
 
 
 def failure_class(r: dict) -> str:

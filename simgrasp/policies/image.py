@@ -131,8 +131,7 @@ class DetectorPolicy(Policy):
         grasps, info = order_by_clearance(grasps, obs.depth, obs.camera, tz, self.clearance)
         if info["fingers_blocked"] == len(grasps) and self.clearance.fallback \
                 and getattr(self.detect, "accepts_more", False):
-            more = self.propose(obs, cell, history=history if self.uses_history else None,
-                                more=self.clearance.fallback)
+            more = self.propose(obs, cell, history=history, more=self.clearance.fallback)
             more, extra = order_by_clearance(self.finish(more), obs.depth, obs.camera, tz, self.clearance)
             clear = more[:len(more) - extra["fingers_blocked"]]
             info["fallback"] = {"candidates": len(more), "clear": len(clear),
