@@ -82,12 +82,15 @@ def _set(cfg: dict) -> str:
 
 def _physics(cfg: dict) -> str:
     """Which grasp physics a run was made with: run configs before issue 11 have no grasp force; an image
-    policy's run config without ``grasp_depth`` grasped 20 mm below the seen top (simgrasp.grasp.world)."""
+    policy's run config without ``grasp_depth`` grasped 20 mm below the seen top (simgrasp.grasp.world); a
+    ``--check-fingers`` run config without ``clearance`` checked the fingers only, not the hand's housing."""
     force = cfg["run"].get("grasp_force")
     out = f"{force:g} N, flex" if force is not None else "**old: 1750 N/m, rigid**"
     image = (cfg["run"].get("policy") or {}).get("kind") in ("network", "user")
     if image and cfg["run"].get("grasp_depth") is None:
         out += ", **old: grasps 20 mm deep**"
+    if cfg["run"].get("check_fingers") and "clearance" not in cfg["run"]:
+        out += ", **old: fingers checked, not the housing**"
     return out
 
 

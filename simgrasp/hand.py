@@ -23,7 +23,12 @@ the compiled model) or the Franka Hand's product data sheet:
   Franka Emika, "Franka Hand" product data sheet); its force control is not
   reliable below about 30 N (franka_ros ``grasp`` documentation; libfranka
   ``Gripper::grasp``), so 30 N is the smallest force we allow; 40 N is a
-  common default in grasping code for the hand (e.g. franka_ros examples).
+  common default in grasping code for the hand (e.g. franka_ros examples);
+* ``HOUSING_LENGTH`` = 205 mm along the jaw line and ``HOUSING_WIDTH`` = 63 mm
+  across it: the housing's collision box (half sizes 0.1025 m and 0.0315 m),
+  centred on the hand's axis; ``HOUSING_ABOVE_TCP`` = 45 mm: its underside
+  (0.0352 + 0.0232 m past the flange, where the finger frames start) lies
+  0.1034 - 0.0584 m above the TCP, 54 mm above the fingertips.
 
 The TCP offset itself is the arm's (:data:`simgrasp.robot.kinematics.TCP_OFFSET`),
 the force model the gripper servo's (:mod:`simgrasp.gripper`).
@@ -36,6 +41,9 @@ FINGER_WIDTH = 0.021
 FINGER_THICKNESS = 0.021
 FINGERTIP_BELOW_TCP = 0.009
 MIN_TCP_HEIGHT = round(FINGERTIP_BELOW_TCP + 0.002, 6)  # 0.011 m: fingertips 2 mm above the table
+HOUSING_LENGTH = 0.205
+HOUSING_WIDTH = 0.063
+HOUSING_ABOVE_TCP = 0.045
 #: Grasp force F_max (N) of a trial unless told otherwise, and the range a user may choose.
 DEFAULT_GRASP_FORCE = 40.0
 GRASP_FORCE_RANGE = (30.0, 70.0)

@@ -61,3 +61,8 @@ def test_hand_dimensions_are_those_of_the_mjcf():
     tcp = m.site("tcp").pos[2]
     assert tcp == pytest.approx(TCP_OFFSET, abs=1e-9)
     assert tip - tcp == pytest.approx(hand.FINGERTIP_BELOW_TCP, abs=1e-9)
+    housing = m.geom("hand_housing")
+    assert np.allclose(housing.pos[:2], 0.0)  # centred on the hand's axis, long side along the jaw (y)
+    assert 2 * housing.size[1] == pytest.approx(hand.HOUSING_LENGTH, abs=1e-9)
+    assert 2 * housing.size[0] == pytest.approx(hand.HOUSING_WIDTH, abs=1e-9)
+    assert tcp - (housing.pos[2] + housing.size[2]) == pytest.approx(hand.HOUSING_ABOVE_TCP, abs=1e-9)

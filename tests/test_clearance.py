@@ -5,9 +5,17 @@ import numpy as np
 import pytest
 
 from simgrasp.camera import CameraModel
-from simgrasp.grasp.clearance import ClearanceConfig, blocked_shares, finger_footprints, is_clear, order_by_clearance
+from simgrasp.grasp.clearance import (
+    ClearanceConfig,
+    blocked_shares,
+    finger_footprints,
+    housing_blocked_area,
+    housing_footprint,
+    is_clear,
+    order_by_clearance,
+)
 from simgrasp.grasp.grasp import Grasp, WorldGrasp
-from simgrasp.hand import FINGER_THICKNESS, FINGERTIP_BELOW_TCP
+from simgrasp.hand import FINGER_THICKNESS, FINGERTIP_BELOW_TCP, HOUSING_ABOVE_TCP
 from simgrasp.observation import Observation
 from simgrasp.policies.image import DetectorPolicy
 from simgrasp.scene import Workspace
@@ -105,6 +113,59 @@ def test_pixels_without_depth_say_nothing():
     assert b == 0.0 and a > 0.0
 
 
+def test_the_housing_footprint_is_its_box_around_the_hand_axis():
+    corners = housing_footprint(grasp(0.05, 0.04, yaw=np.pi / 2, x=0.1))
+    assert np.allclose(sorted(set(np.round(corners[:, 0], 6))), [0.1 - 0.0315, 0.1 + 0.0315])
+    assert np.allclose(sorted(set(np.round(corners[:, 1], 6))), [-0.1025, 0.1025])  # 205 mm along the jaw
+
+
+def test_a_tall_neighbour_along_the_jaw_line_blocks_the_housing_not_across_it():
+    """A 24 cm post 9 cm from the grasp (cf. test_cell_contacts): along the jaw line it is under the housing
+    (the 27.5 x 30 mm of its top inside the 102.5 mm half length), across it, 9 cm off, it is beside the
+    housing (31.5 mm)."""
+    cam = top_down_camera()
+    for offset, blocked in (((0.09, 0.0), True), ((0.0, 0.09), False)):
+        post = (offset[0] - 0.015, offset[0] + 0.015, offset[1] - 0.015, offset[1] + 0.015, 0.24)
+        depth = render(cam, [BOX, post])
+        g = grasp(0.06, TOP_TCP)
+        assert blocked_shares(g, depth, cam, 0.0) == (0.0, 0.0)  # the fingers (61 mm out at most) are clear
+        area = housing_blocked_area(g, depth, cam, 0.0)
+        assert area == pytest.approx(0.0275 * 0.03 if blocked else 0.0, rel=0.05)
+        assert is_clear(g, depth, cam, 0.0) == (not blocked)
+        assert is_clear(g, depth, cam, 0.0, ClearanceConfig(housing=False))  # the check off: as before
+
+
+def test_a_neighbour_lower_than_the_housing_underside_does_not_block_it():
+    cam = top_down_camera()
+    under = TOP_TCP + HOUSING_ABOVE_TCP  # 85 mm above the table
+    for h, blocked in ((under - 0.005, False), (under + 0.005, True)):
+        depth = render(cam, [BOX, (0.06, 0.09, -0.015, 0.015, h)])
+        assert (housing_blocked_area(grasp(0.06, TOP_TCP), depth, cam, 0.0) > 0.0) == blocked
+
+
+def test_the_housing_area_is_the_area_seen_from_above_on_a_tilted_camera():
+    """A camera 35 deg off vertical sees the post's 30 x 30 mm top: the area it counts is the top's, not the
+    pixels' (nor the tilted view's foreshortened area)."""
+    K = np.array([[600.0, 0.0, 319.5], [0.0, 600.0, 239.5], [0.0, 0.0, 1.0]])
+    a = np.deg2rad(35.0)
+    down = np.diag([1.0, -1.0, -1.0])
+    tilt = np.array([[1.0, 0.0, 0.0], [0.0, np.cos(a), -np.sin(a)], [0.0, np.sin(a), np.cos(a)]])
+    T = np.eye(4)
+    T[:3, :3] = tilt @ down
+    T[:3, 3] = [0.0, -CAM_H * np.tan(a), CAM_H]  # looks at the origin
+    cam = CameraModel(K, T, 640, 480)
+    vv, uu = np.mgrid[0:cam.height, 0:cam.width].astype(float)
+    # exact z-depth of the table (z = 0) and of the post's top (z = 0.24, |x|, |y - 0.09| < 15 mm)
+    ray = np.stack([(uu - 319.5) / 600.0, (vv - 239.5) / 600.0, np.ones_like(uu)], axis=-1) @ T[:3, :3].T
+    depth = -CAM_H / ray[..., 2]
+    d_top = (0.24 - CAM_H) / ray[..., 2]
+    p = T[:3, 3] + d_top[..., None] * ray
+    on = (np.abs(p[..., 0]) <= 0.015) & (np.abs(p[..., 1] - 0.0) <= 0.015)
+    depth[on] = d_top[on]
+    area = housing_blocked_area(grasp(0.06, TOP_TCP, yaw=np.pi / 2), depth, cam, 0.0)
+    assert area == pytest.approx(0.03 * 0.03, rel=0.05)
+
+
 def test_order_keeps_the_order_and_puts_blocked_grasps_last():
     cam = top_down_camera()
     depth = render(cam, [BOX])
@@ -198,9 +259,45 @@ def test_a_real_trial_tries_the_grasp_whose_fingers_clear_the_object(tmp_path):
     assert "check_fingers" not in cfg["run"]  # off by default: configs (and results) as before
     assert all(r["grasp"]["width_open"] < 0.01 and "plan_info" not in r for r in plain)
     checked, cfg = run("checked", "--check-fingers")
-    assert cfg["run"]["check_fingers"] is True
+    assert cfg["run"]["check_fingers"] is True and cfg["run"]["clearance"] == ClearanceConfig().to_dict()
     for r in checked:
         assert r["grasp"]["width_open"] == pytest.approx(0.08, rel=0.03)
         assert r["plan_info"]["order"] == [1, 0] and r["plan_info"]["fingers_blocked"] == 1
     assert main(["bench", "single", "--policy", "oracle", "--set", "primitives", "--trials", "1",
                  "--check-fingers", "--out", str(tmp_path / "o"), "--no-progress"]) == 2
+
+
+def test_on_the_cell_camera_the_check_sees_the_post_the_housing_would_hit():
+    """The scene of test_cell_contacts' housing test, seen by the cell's own RGB-D camera: the grasp whose
+    housing comes down on the 24 cm post (the physics records it) is blocked, the one beside it is clear."""
+    from simgrasp.objects.primitives import box
+    from simgrasp.objects.spec import ObjectSpec, Part
+    from simgrasp.simulation import Cell
+
+    post = ObjectSpec("post", [Part("box", size=(0.015, 0.015, 0.12), pos=(0, 0, 0.12))], mass=0.3, friction=0.8)
+    g = WorldGrasp(np.array([0.5, 0.0, 0.03]), 0.0, 0.08, 0.02)
+    for offset, hit in (((0.09, 0.0), True), ((0.0, 0.09), False)):
+        cell = Cell([box(), post])
+        try:
+            cell.set_object_pose("box", (0.5, 0.0, cell.resting_height("box")))
+            cell.set_object_pose("post", (0.5 + offset[0], offset[1], cell.resting_height("post")))
+            assert cell.settle(1.0)
+            obs = cell.observe()
+            tz = cell.workspace.table_z
+            assert blocked_shares(g, obs.depth, obs.camera, tz) == (0.0, 0.0)
+            assert (housing_blocked_area(g, obs.depth, obs.camera, tz) >= ClearanceConfig().housing_area) == hit
+        finally:
+            cell.close()
+
+
+def test_a_run_recorded_before_the_housing_check_is_replayed_with_the_fingers_only():
+    from simgrasp.bench.common import with_finger_check
+    from simgrasp.errors import SimgraspError
+
+    def pol() -> DetectorPolicy:
+        return DetectorPolicy(lambda rgb, depth, camera: [], "n")
+
+    assert with_finger_check(pol(), None).clearance == ClearanceConfig(housing=False)
+    assert with_finger_check(pol(), ClearanceConfig().to_dict()).clearance == ClearanceConfig()
+    with pytest.raises(SimgraspError, match="finger-check settings"):
+        with_finger_check(pol(), {"elbow": 1.0})

@@ -35,3 +35,6 @@ def test_image_policy_rows_made_with_the_old_grasp_depth_are_marked():
     oracle = {"policy": {"kind": "oracle", "name": "oracle"}, "grasp_force": 40.0}
     assert rr._physics({"run": oracle}) == "40 N, flex"  # the oracle always used the rule
     assert "1750 N/m" in rr._physics({"run": {"policy": {"kind": "oracle"}}})
+    checked = dict(net, grasp_depth=0.03, check_fingers=True)
+    assert "not the housing" in rr._physics({"run": checked})  # a finger check made before the housing's
+    assert rr._physics({"run": dict(checked, clearance={"housing": True})}) == "40 N, flex"

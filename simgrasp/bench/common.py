@@ -123,7 +123,7 @@ def context(params: dict) -> WorkerContext:
         if tc.suppress_failed:
             policy = with_suppression(policy)
         if tc.check_fingers:
-            policy = with_finger_check(policy)
+            policy = with_finger_check(policy, tc.clearance)
         objects = {o.name: o for o in load_objects(tc.objects)}
         if len(_CONTEXTS) > 8:  # a mu sweep makes one per mu; never let them pile up
             _CONTEXTS.clear()
@@ -140,13 +140,20 @@ def with_suppression(policy: Planner) -> Planner:
     return policy
 
 
-def with_finger_check(policy: Planner) -> Planner:
-    """``policy`` trying last the grasps whose open fingers would land on the observed surface
-    (``--check-fingers``, :mod:`simgrasp.grasp.clearance`); image policies only."""
+def with_finger_check(policy: Planner, settings: dict[str, Any] | None = None) -> Planner:
+    """``policy`` trying last the grasps whose open fingers or housing would land on the observed surface
+    (``--check-fingers``, :mod:`simgrasp.grasp.clearance`); image policies only.
+
+    ``settings``: the run's recorded :class:`~simgrasp.grasp.clearance.ClearanceConfig`; a run recorded
+    without them was made before the housing was checked and is replayed as made (fingers only).
+    """
     if not isinstance(policy, DetectorPolicy):
         raise SimgraspError(f"--check-fingers checks an image policy's grasps on its depth image (a network or "
                             f"a detector plug-in), not {getattr(policy, 'name', type(policy).__name__)}")
-    policy.clearance = ClearanceConfig()
+    try:
+        policy.clearance = ClearanceConfig(**settings) if settings is not None else ClearanceConfig(housing=False)
+    except TypeError as exc:
+        raise SimgraspError(f"the run's finger-check settings are not simgrasp's ({exc})") from None
     return policy
 
 

@@ -33,7 +33,7 @@ PICTURE_RATE_FAILURE = 0.30
 
 #: Keys of ``run`` that only some protocols (or only newer runs) have: absent, not null, when unset.
 _OPTIONAL = ("mu", "mus", "trials", "episodes", "n_objects", "max_consecutive_failures", "attempts_factor",
-             "grasp_force", "sensor", "max_candidates", "grasp_depth")
+             "grasp_force", "sensor", "max_candidates", "grasp_depth", "clearance")
 
 
 @dataclass(frozen=True)
@@ -76,9 +76,12 @@ class RunConfig:
     suppress_failed: bool = False
     #: clutter with ``--sleep`` (MuJoCo island sleeping once the pile settled); recorded only when on.
     sleep: bool = False
-    #: ``--check-fingers`` (simgrasp.grasp.clearance: grasps whose fingers would land on the observed
-    #: surface are tried last); recorded only when on.
+    #: ``--check-fingers`` (simgrasp.grasp.clearance: grasps whose fingers or housing would land on the
+    #: observed surface are tried last); recorded only when on.
     check_fingers: bool = False
+    #: The check's settings (simgrasp.grasp.clearance.ClearanceConfig) when it is on: a run made with
+    #: other ones is another run, refused on resume; None in runs made before the housing was checked.
+    clearance: dict[str, Any] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON of config.json ``run``."""
@@ -141,7 +144,7 @@ class RunConfig:
                             grasp_force=self.grasp_force, sensor=self.sensor, max_candidates=self.max_candidates,
                             pictures_dir=pictures_dir, picture_rate_success=self.picture_rate_success,
                             picture_rate_failure=self.picture_rate_failure, suppress_failed=self.suppress_failed,
-                            sleep=self.sleep, check_fingers=self.check_fingers)
+                            sleep=self.sleep, check_fingers=self.check_fingers, clearance=self.clearance)
 
 
 @dataclass(frozen=True)
@@ -161,6 +164,7 @@ class TrialContext:
     suppress_failed: bool = False
     sleep: bool = False
     check_fingers: bool = False
+    clearance: dict[str, Any] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         d: dict[str, Any] = {"policy": self.policy.to_dict(), "objects": self.objects, "mu": self.mu,
@@ -174,6 +178,8 @@ class TrialContext:
             d["sleep"] = True
         if self.check_fingers:
             d["check_fingers"] = True
+        if self.clearance is not None:
+            d["clearance"] = self.clearance
         return d
 
     @classmethod
@@ -184,7 +190,8 @@ class TrialContext:
             if d.get(k) is not None:
                 kw[k] = d[k]
         return cls(policy=PolicySpec.from_dict(d["policy"]), suppress_failed=bool(d.get("suppress_failed")),
-                   sleep=bool(d.get("sleep")), check_fingers=bool(d.get("check_fingers")), **kw)
+                   sleep=bool(d.get("sleep")), check_fingers=bool(d.get("check_fingers")),
+                   clearance=d.get("clearance"), **kw)
 
     def with_mu(self, mu: float) -> TrialContext:
         return replace(self, mu=mu)

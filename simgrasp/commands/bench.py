@@ -24,6 +24,7 @@ from simgrasp.bench.runfolder import TRIALS
 from simgrasp.commands.backendargs import add_backend_arguments, backend_of
 from simgrasp.commands.sensorargs import add_sensor_arguments, sensor_command, sensor_from_args
 from simgrasp.errors import SimgraspError
+from simgrasp.grasp.clearance import ClearanceConfig
 from simgrasp.grasp.world import GRASP_DEPTH
 from simgrasp.hand import DEFAULT_GRASP_FORCE, GRASP_FORCE_RANGE, MAX_WIDTH
 from simgrasp.limits import (
@@ -82,9 +83,9 @@ def _common(p: argparse.ArgumentParser, trials_help: str | None) -> None:
                    help=f"gripper grasp force F_max in N, {GRASP_FORCE_HELP} (default {DEFAULT_GRASP_FORCE:g}, "
                         "the Franka Hand's usual)")
     p.add_argument("--check-fingers", action="store_true",
-                   help="image policies try last the grasps whose open fingers would land on the surface the depth "
-                        "image shows (the object itself or a neighbour), as a cell's pre-grasp collision check "
-                        "would (simgrasp.grasp.clearance; recorded in config.json; off by default)")
+                   help="image policies try last the grasps whose open fingers or hand housing would land on the "
+                        "surface the depth image shows (the object itself or a neighbour), as a cell's pre-grasp "
+                        "collision check would (simgrasp.grasp.clearance; recorded in config.json; off by default)")
     add_sensor_arguments(p)
     if trials_help:
         p.add_argument("--trials", type=int, default=None, help=trials_help)
@@ -272,7 +273,7 @@ def build(args: argparse.Namespace) -> BenchRun:
         if policy.kind not in ("network", "user"):
             raise SimgraspError("--check-fingers checks grasps on the depth image: it needs an image policy (a "
                                 f"network or a detector plug-in), not {policy.name}")
-        run = replace(run, check_fingers=True)
+        run = replace(run, check_fingers=True, clearance=ClearanceConfig().to_dict())
         cmd += ["--check-fingers"]
         tag += "-fingers"
     if sensor.slug:

@@ -1,10 +1,11 @@
-"""Would the open fingers land on what the camera sees?  A pre-grasp check on the observed depth.
+"""Would the open hand land on what the camera sees?  A pre-grasp check on the observed depth.
 
 A detector's Q ranks grasp positions; nothing in it says that the two open
 fingers, descending straight down at the proposed opening, will pass beside
-the object rather than land on top of it (or on a neighbour in a pile).  On
-ycb50 the shipped EDINet-RGBD executes many grasps along lines wider than the
-hand opens, or opens at most the object's width (counted per width bin in
+the object rather than land on top of it (or on a neighbour in a pile), nor
+that the hand's housing above them will.  On ycb50 the shipped EDINet-RGBD
+executes many grasps along lines wider than the hand opens, or opens at most
+the object's width (counted per width bin in
 ``experiments/results/width_vs_fixed.md``).  A real cell checks that
 before it moves, as VGN rejects grasps whose hand collides with the observed
 TSDF; this is the same check on a single depth image.
@@ -16,14 +17,22 @@ across it.  Every depth pixel is back-projected to the world (the depth first
 divided by its scale measured against the table, as the grasp conversion does:
 :func:`simgrasp.grasp.world.executable`); the finger is *blocked* when at least
 :attr:`ClearanceConfig.blocked_share` of the footprint's seen area (the valid
-pixels whose point lies in it, each weighted by the area it covers) is a surface above the fingertips at the grasp
+pixels whose point lies in it, each weighted by the horizontal area it covers) is a surface above the fingertips at the grasp
 (:data:`~simgrasp.hand.FINGERTIP_BELOW_TCP` under the TCP) and clearly above the
 table (:attr:`ClearanceConfig.table_margin`).  Pixels with no depth (stereo
 shadows, holes) say nothing and are left out.  The check reads only what the
 policy is given: the depth, the camera it is told and the table height.
 
-:func:`order_by_clearance` keeps a policy's order but moves the grasps with a
-blocked finger behind the clear ones; none is dropped, so a policy with no
+The housing (205 x 63 mm, its underside :data:`~simgrasp.hand.HOUSING_ABOVE_TCP`
+above the TCP, 54 mm above the fingertips) blocks the grasp when the seen area
+above its underside within its footprint reaches
+:attr:`ClearanceConfig.housing_area`: with the 30 mm grasp depth, a neighbour
+about 15 mm taller than the target's top within 102 mm along the jaw line, or
+a taller part of the target itself.  The flange's adapter ring above it (42 mm
+radius, 91 mm above the TCP) and the arm's links are not checked.
+
+:func:`order_by_clearance` keeps a policy's order but moves the blocked grasps
+behind the clear ones; none is dropped, so a policy with no
 clear grasp still executes its best, as without the check.  Most single objects
 get one peak from a network, so when every grasp is blocked the policy asks the
 detector for dense candidates (other positions of the same Q regions,
@@ -47,7 +56,16 @@ import numpy as np
 from simgrasp.camera import CameraModel
 from simgrasp.grasp.grasp import WorldGrasp
 from simgrasp.grasp.table_scale import table_scale
-from simgrasp.hand import FINGER_THICKNESS, FINGER_WIDTH, FINGERTIP_BELOW_TCP
+from simgrasp.hand import (
+    FINGER_THICKNESS,
+    FINGER_WIDTH,
+    FINGERTIP_BELOW_TCP,
+    HOUSING_ABOVE_TCP,
+    HOUSING_LENGTH,
+    HOUSING_WIDTH,
+)
+
+_BLOCKED_SHARE = 0.25
 
 
 @dataclass(frozen=True)
@@ -60,7 +78,7 @@ class ClearanceConfig:
     table_margin: float = 0.010
     #: Share of a footprint's valid pixels above the fingertips that blocks the finger: a quarter of
     #: the finger, so a stray edge pixel does not, and a finger a quarter on the object does.
-    blocked_share: float = 0.25
+    blocked_share: float = _BLOCKED_SHARE
     #: Tallest surface searched for (m above the table): bounds the image window read per finger;
     #: taller than every object of the shipped sets (the YCB pitcher is 0.24 m).
     max_height: float = 0.35
@@ -68,6 +86,12 @@ class ClearanceConfig:
     #: blocked (0: no fallback): enough to cover a grasp region at the decoder's spacing
     #: (:data:`simgrasp.grasp.decode.DENSE_SPACING`), few enough that the check stays cheap.
     fallback: int = 20
+    #: Check the hand's housing too (:func:`housing_blocked_area`).
+    housing: bool = True
+    #: Seen area (m^2) above the housing's underside that blocks the grasp: the area that blocks a
+    #: finger (``blocked_share`` of its 21 x 21 mm footprint, 110 mm^2), so that a few noisy pixels do
+    #: not and a neighbour's corner a centimetre across does.
+    housing_area: float = round(_BLOCKED_SHARE * FINGER_WIDTH * FINGER_THICKNESS, 9)
 
     def to_dict(self) -> dict[str, float | int]:
         return asdict(self)
@@ -90,6 +114,13 @@ def finger_footprints(grasp: WorldGrasp) -> list[np.ndarray]:
     return out
 
 
+def housing_footprint(grasp: WorldGrasp) -> np.ndarray:
+    """The hand housing's footprint at ``grasp``: (4, 2) world (x, y) corners, centred on the hand's axis."""
+    c, e, n, _ = _frame(grasp)
+    a, b = 0.5 * HOUSING_LENGTH * e, 0.5 * HOUSING_WIDTH * n
+    return np.array([c - a - b, c - a + b, c + a + b, c + a - b])
+
+
 def _window(corners: np.ndarray, z_lo: float, z_hi: float, camera: CameraModel, pad: int = 2
             ) -> tuple[int, int, int, int] | None:
     """The image box (r0, r1, c0, c1) holding the footprint's corners seen at any height in [z_lo, z_hi]."""
@@ -102,6 +133,35 @@ def _window(corners: np.ndarray, z_lo: float, z_hi: float, camera: CameraModel, 
     r0, c0 = max(r0, 0), max(c0, 0)
     r1, c1 = min(r1, camera.height), min(c1, camera.width)
     return (r0, r1, c0, c1) if r1 > r0 and c1 > c0 else None
+
+
+def _seen(corners: np.ndarray, z_lo: float, depth: np.ndarray, camera: CameraModel, scale: float | None,
+          table_z: float, cfg: ClearanceConfig) -> tuple[np.ndarray, np.ndarray]:
+    """The valid pixels that may fall in a footprint: their world points (N, 3) and the horizontal area
+    (m^2) each covers.
+
+    A pixel at z-depth d whose camera ray is r = K^-1 (u, v, 1) covers d^2 / (fx fy |(R r)_z|) of a
+    horizontal surface (R: the camera's rotation to the world): its solid angle times the squared range,
+    over the cosine between the ray and the vertical.  On a surface that is not horizontal it is the
+    area seen from above, which is what a descending hand meets.
+    """
+    box = _window(corners, z_lo, table_z + cfg.max_height, camera)
+    if box is None:
+        return np.empty((0, 3)), np.empty(0)
+    r0, r1, c0, c1 = box
+    d = np.asarray(depth[r0:r1, c0:c1], float)
+    if scale is not None:
+        d = d / scale
+    vv, uu = np.mgrid[r0:r1, c0:c1]
+    ok = np.isfinite(d) & (d > 0)
+    if not ok.any():
+        return np.empty((0, 3)), np.empty(0)
+    u, v, z = uu[ok], vv[ok], d[ok]
+    K = camera.K
+    ray = np.stack([(u - K[0, 2]) / K[0, 0], (v - K[1, 2]) / K[1, 1], np.ones_like(z)], axis=-1)
+    vertical = np.abs(ray @ camera.T_world_cam[2, :3])
+    area = z ** 2 / (K[0, 0] * K[1, 1] * np.maximum(vertical, 1e-6))
+    return camera.pixel_to_world(u, v, z), area
 
 
 def blocked_shares(grasp: WorldGrasp, depth: np.ndarray, camera: CameraModel, table_z: float,
@@ -117,35 +177,40 @@ def blocked_shares(grasp: WorldGrasp, depth: np.ndarray, camera: CameraModel, ta
     c, e, n, h = _frame(grasp)
     shares = []
     for sign, corners in zip((-1.0, 1.0), finger_footprints(grasp)):
-        box = _window(corners, z_tip, table_z + cfg.max_height, camera)
-        if box is None:
-            shares.append(0.0)
-            continue
-        r0, r1, c0, c1 = box
-        d = np.asarray(depth[r0:r1, c0:c1], float)
-        if s is not None:
-            d = d / s
-        vv, uu = np.mgrid[r0:r1, c0:c1]
-        ok = np.isfinite(d) & (d > 0)
-        if not ok.any():
-            shares.append(0.0)
-            continue
-        p = camera.pixel_to_world(uu[ok], vv[ok], d[ok])
+        p, area = _seen(corners, z_tip, depth, camera, s, table_z, cfg)
         rel = p[:, :2] - c
         along = sign * (rel @ e)
         inside = (along >= h) & (along <= h + FINGER_THICKNESS) & (np.abs(rel @ n) <= 0.5 * FINGER_WIDTH)
-        # each pixel weighted by the area it covers (depth^2 / f^2): a share of the footprint's seen
-        # area, not of its pixels, of which a nearer surface has more
-        area = d[ok][inside] ** 2
-        seen = float(area.sum())
-        shares.append(float(area[p[inside, 2] > threshold].sum()) / seen if seen > 0 else 0.0)
+        # a share of the footprint's seen area, not of its pixels, of which a nearer surface has more
+        seen = float(area[inside].sum())
+        shares.append(float(area[inside][p[inside, 2] > threshold].sum()) / seen if seen > 0 else 0.0)
     return shares[0], shares[1]
+
+
+def housing_blocked_area(grasp: WorldGrasp, depth: np.ndarray, camera: CameraModel, table_z: float,
+                         cfg: ClearanceConfig = ClearanceConfig()) -> float:
+    """The seen area (m^2) of surfaces in the housing's footprint above its underside at ``grasp``.
+
+    The hand descends straight down, so whatever the camera sees above the underside
+    (:data:`~simgrasp.hand.HOUSING_ABOVE_TCP` over the TCP) within the footprint is in its way: a taller
+    neighbour along the jaw line, or a taller part of the target itself (a handle, a pitcher's body).
+    """
+    s = table_scale(depth, camera, table_z)
+    z_under = float(np.asarray(grasp.position, float)[2]) + HOUSING_ABOVE_TCP
+    c, e, n, _ = _frame(grasp)
+    p, area = _seen(housing_footprint(grasp), z_under, depth, camera, s, table_z, cfg)
+    rel = p[:, :2] - c
+    inside = (np.abs(rel @ e) <= 0.5 * HOUSING_LENGTH) & (np.abs(rel @ n) <= 0.5 * HOUSING_WIDTH)
+    return float(area[inside & (p[:, 2] > z_under)].sum())
 
 
 def is_clear(grasp: WorldGrasp, depth: np.ndarray, camera: CameraModel, table_z: float,
              cfg: ClearanceConfig = ClearanceConfig()) -> bool:
-    """Neither finger is blocked (:func:`blocked_shares` under ``cfg.blocked_share``)."""
-    return not _blocks(max(blocked_shares(grasp, depth, camera, table_z, cfg)), cfg)
+    """Neither finger is blocked (:func:`blocked_shares` under ``cfg.blocked_share``), nor, with
+    ``cfg.housing``, the housing (:func:`housing_blocked_area` under ``cfg.housing_area``)."""
+    if _blocks(max(blocked_shares(grasp, depth, camera, table_z, cfg)), cfg):
+        return False
+    return not (cfg.housing and housing_blocked_area(grasp, depth, camera, table_z, cfg) >= cfg.housing_area)
 
 
 def _blocks(share: float, cfg: ClearanceConfig) -> bool:
@@ -157,11 +222,22 @@ def order_by_clearance(grasps: Sequence[WorldGrasp], depth: np.ndarray, camera: 
     """The clear grasps first, then the blocked ones, each in the given order; and what was found.
 
     The record (for the trial's ``plan_info``): per grasp, in the given order, the larger of its
-    fingers' blocked shares (rounded), how many were blocked, and ``order``: the 0-based given
-    positions in the returned order (the executed grasp's ``rank`` counts in the returned list).
+    fingers' blocked shares (rounded) and how many grasps a finger blocked; with ``cfg.housing`` also
+    per grasp the housing's blocked area (mm^2) and how many it blocked; ``blocked``: how many were
+    blocked either way; and ``order``: the 0-based given positions in the returned order (the executed
+    grasp's ``rank`` counts in the returned list).
     """
     shares = [max(blocked_shares(g, depth, camera, table_z, cfg)) for g in grasps]
-    blocked = [_blocks(b, cfg) for b in shares]
+    fingers = [_blocks(b, cfg) for b in shares]
+    info: dict[str, Any] = {"finger_blocked_share": [round(b, 3) for b in shares], "fingers_blocked": sum(fingers)}
+    blocked = fingers
+    if cfg.housing:
+        areas = [housing_blocked_area(g, depth, camera, table_z, cfg) for g in grasps]
+        housing = [a >= cfg.housing_area for a in areas]
+        info["housing_blocked_mm2"] = [round(a * 1e6, 1) for a in areas]
+        info["housing_blocked"] = sum(housing)
+        blocked = [f or h for f, h in zip(fingers, housing)]
     order = [i for i, x in enumerate(blocked) if not x] + [i for i, x in enumerate(blocked) if x]
-    info = {"finger_blocked_share": [round(b, 3) for b in shares], "fingers_blocked": sum(blocked), "order": order}
+    info["blocked"] = sum(blocked)
+    info["order"] = order
     return [grasps[i] for i in order], info

@@ -117,8 +117,8 @@ class DetectorPolicy(Policy):
         ``accepts_more``) are checked the same way and the clear ones put first, best first; the
         blocked candidates are dropped and the policy's own grasps follow, as ordered before.
         :attr:`plan_info` is :func:`~simgrasp.grasp.clearance.order_by_clearance`'s record of the
-        policy's own grasps, plus ``fallback`` (candidates asked, how many were clear, their shares)
-        when it was used; the executed grasp's ``rank`` counts in the returned list.
+        policy's own grasps, plus ``fallback`` (candidates asked, how many were clear, their fingers'
+        shares and housing areas) when it was used; the executed grasp's ``rank`` counts in the returned list.
         """
         self.plan_info = None
         grasps = super().plan(obs, cell, history=history)
@@ -129,13 +129,15 @@ class DetectorPolicy(Policy):
             return grasps
         tz = float(table_z)
         grasps, info = order_by_clearance(grasps, obs.depth, obs.camera, tz, self.clearance)
-        if info["fingers_blocked"] == len(grasps) and self.clearance.fallback \
+        if info["blocked"] == len(grasps) and self.clearance.fallback \
                 and getattr(self.detect, "accepts_more", False):
             more = self.propose(obs, cell, history=history, more=self.clearance.fallback)
             more, extra = order_by_clearance(self.finish(more), obs.depth, obs.camera, tz, self.clearance)
-            clear = more[:len(more) - extra["fingers_blocked"]]
+            clear = more[:len(more) - extra["blocked"]]
             info["fallback"] = {"candidates": len(more), "clear": len(clear),
                                 "finger_blocked_share": extra["finger_blocked_share"]}
+            if "housing_blocked_mm2" in extra:
+                info["fallback"]["housing_blocked_mm2"] = extra["housing_blocked_mm2"]
             grasps = clear + grasps
         self.plan_info = info
         return grasps
