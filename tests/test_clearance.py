@@ -135,6 +135,18 @@ def test_a_tall_neighbour_along_the_jaw_line_blocks_the_housing_not_across_it():
         assert is_clear(g, depth, cam, 0.0, ClearanceConfig(housing=False))  # the check off: as before
 
 
+def test_the_target_between_the_fingers_taller_than_the_underside_does_not_block_the_housing():
+    """A grasp low on a 12 cm tall part between the open fingers (as on a cup's floor, its rim higher than the
+    housing's underside): the housing presses on the grasped part, which the physics holds (the README's
+    finger-check notes); a part as tall beyond the fingers blocks it."""
+    cam = top_down_camera()
+    tall = (-0.02, 0.02, -0.04, 0.04, 0.12)
+    g = grasp(0.06, 0.011)
+    assert housing_blocked_area(g, render(cam, [tall]), cam, 0.0) == 0.0
+    assert is_clear(g, render(cam, [tall]), cam, 0.0)
+    assert not is_clear(g, render(cam, [BOX, (0.055, 0.07, -0.04, 0.04, 0.12)]), cam, 0.0)
+
+
 def test_a_neighbour_lower_than_the_housing_underside_does_not_block_it():
     cam = top_down_camera()
     under = TOP_TCP + HOUSING_ABOVE_TCP  # 85 mm above the table
@@ -144,8 +156,8 @@ def test_a_neighbour_lower_than_the_housing_underside_does_not_block_it():
 
 
 def test_the_housing_area_is_the_area_seen_from_above_on_a_tilted_camera():
-    """A camera 35 deg off vertical sees the post's 30 x 30 mm top: the area it counts is the top's, not the
-    pixels' (nor the tilted view's foreshortened area)."""
+    """A camera 35 deg off vertical sees the post's 30 x 30 mm top, 80 mm along the jaw line: the area it
+    counts is the top's, not the pixels' (nor the tilted view's foreshortened area)."""
     K = np.array([[600.0, 0.0, 319.5], [0.0, 600.0, 239.5], [0.0, 0.0, 1.0]])
     a = np.deg2rad(35.0)
     down = np.diag([1.0, -1.0, -1.0])
@@ -160,7 +172,7 @@ def test_the_housing_area_is_the_area_seen_from_above_on_a_tilted_camera():
     depth = -CAM_H / ray[..., 2]
     d_top = (0.24 - CAM_H) / ray[..., 2]
     p = T[:3, 3] + d_top[..., None] * ray
-    on = (np.abs(p[..., 0]) <= 0.015) & (np.abs(p[..., 1] - 0.0) <= 0.015)
+    on = (np.abs(p[..., 0]) <= 0.015) & (np.abs(p[..., 1] - 0.08) <= 0.015)  # beyond the right finger
     depth[on] = d_top[on]
     area = housing_blocked_area(grasp(0.06, TOP_TCP, yaw=np.pi / 2), depth, cam, 0.0)
     assert area == pytest.approx(0.03 * 0.03, rel=0.05)

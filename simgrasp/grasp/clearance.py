@@ -25,10 +25,10 @@ policy is given: the depth, the camera it is told and the table height.
 
 The housing (205 x 63 mm, its underside :data:`~simgrasp.hand.HOUSING_ABOVE_TCP`
 above the TCP, 54 mm above the fingertips) blocks the grasp when the seen area
-above its underside within its footprint reaches
+above its underside where it overhangs the open fingers reaches
 :attr:`ClearanceConfig.housing_area`: with the 30 mm grasp depth, a neighbour
 about 15 mm taller than the target's top within 102 mm along the jaw line, or
-a taller part of the target itself.  The flange's adapter ring above it (42 mm
+a taller part of the target beside the grasp (:func:`housing_blocked_area`).  The flange's adapter ring above it (42 mm
 radius, 91 mm above the TCP) and the arm's links are not checked.
 
 :func:`order_by_clearance` keeps a policy's order but moves the blocked grasps
@@ -189,18 +189,25 @@ def blocked_shares(grasp: WorldGrasp, depth: np.ndarray, camera: CameraModel, ta
 
 def housing_blocked_area(grasp: WorldGrasp, depth: np.ndarray, camera: CameraModel, table_z: float,
                          cfg: ClearanceConfig = ClearanceConfig()) -> float:
-    """The seen area (m^2) of surfaces in the housing's footprint above its underside at ``grasp``.
+    """The seen area (m^2) of surfaces above the housing's underside where it overhangs the open fingers.
 
     The hand descends straight down, so whatever the camera sees above the underside
-    (:data:`~simgrasp.hand.HOUSING_ABOVE_TCP` over the TCP) within the footprint is in its way: a taller
-    neighbour along the jaw line, or a taller part of the target itself (a handle, a pitcher's body).
+    (:data:`~simgrasp.hand.HOUSING_ABOVE_TCP` over the TCP) within the footprint is in its way.  Only
+    the housing's two ends beyond the open fingers' outer faces (along the jaw line, from
+    w_o / 2 + :data:`~simgrasp.hand.FINGER_THICKNESS` to half the housing's length) are read: what
+    stands there is a neighbour or a long part of the target beside the grasp.  Between the fingers
+    stands the grasped part itself; the housing pressing its top (a cup's rim under a grasp on the
+    cup's floor) is what a first version of this check also counted, and the physics holds those
+    grasps (measured: the README's notes on the finger check).
     """
     s = table_scale(depth, camera, table_z)
     z_under = float(np.asarray(grasp.position, float)[2]) + HOUSING_ABOVE_TCP
-    c, e, n, _ = _frame(grasp)
+    c, e, n, h = _frame(grasp)
     p, area = _seen(housing_footprint(grasp), z_under, depth, camera, s, table_z, cfg)
     rel = p[:, :2] - c
-    inside = (np.abs(rel @ e) <= 0.5 * HOUSING_LENGTH) & (np.abs(rel @ n) <= 0.5 * HOUSING_WIDTH)
+    along = np.abs(rel @ e)
+    inside = (along > h + FINGER_THICKNESS) & (along <= 0.5 * HOUSING_LENGTH) \
+        & (np.abs(rel @ n) <= 0.5 * HOUSING_WIDTH)
     return float(area[inside & (p[:, 2] > z_under)].sum())
 
 
