@@ -30,7 +30,7 @@ HTML_RUNS = {"single-edinet", "single-edinet-ycb50"}
 
 
 #: Reports computed from the committed trials.jsonl files (each script's ``main(argv)``, default arguments).
-ANALYSES = ("width_anatomy", "width_vs_fixed", "ceiling_gap")
+ANALYSES = ("width_anatomy", "width_vs_fixed", "ceiling_gap", "hand_contacts")
 
 
 def write_analyses() -> list[str]:
