@@ -115,8 +115,27 @@ def _model(cfg: dict) -> str:
     return f" *({data}, epoch {prov['epochs']})*" if prov.get("epochs") else f" *({data})*"
 
 
+def _success(t: dict) -> str:
+    return f"{t['success']}/{t['trials']} ({100 * t['success_rate']:.1f} %)"
+
+
+def _width_r(s: dict) -> str:
+    """The run's correlation of w_o with the object's narrowest width and with the width across the executed
+    jaw line (simgrasp.bench.width_stats); blank for a summary made before it was computed or a fixed width."""
+    wc = s.get("width_correlation") or {}
+    r = [wc.get("r_trials"), wc.get("r_line")]
+    return "" if r == [None, None] else " / ".join("-" if x is None else f"{x:.2f}" for x in r)
+
+
+def _clutter_cells(t: dict) -> str:
+    return (f"{t['successes']}/{t['attempts']} ({100 * t['grasp_success_rate']:.1f} %) | "
+            f"{t['removed']}/{t['n_objects']} ({100 * t['declutter_rate']:.1f} %) | "
+            f"{t['removed']}/{t['n_start']} ({100 * t['declutter_rate_start']:.1f} %) | {t['damage']} | "
+            f"{t['collisions']}")
+
+
 def _rows(runs: list[tuple[str, str]], cells, n_cells: int, depth: bool = False) -> list[str]:
-    """One table row per run: label, set, physics, [depth,] the ``n_cells`` result cells ``cells(total)``,
+    """One table row per run: label, set, physics, [depth,] the ``n_cells`` result cells ``cells(summary)``,
     date and command."""
     out = []
     for label, name in runs:
@@ -125,7 +144,7 @@ def _rows(runs: list[tuple[str, str]], cells, n_cells: int, depth: bool = False)
             out.append(f"| {label} | not run yet |" + " |" * (1 + depth + n_cells + 1) + f" {_cmd(name)} |")
         else:
             d = f"{_depth(c)} | " if depth else ""
-            out.append(f"| {label}{_model(c)} | {_set(c)} | {_physics(c)} | {d}{cells(s['total'])} | {_date(c)} | "
+            out.append(f"| {label}{_model(c)} | {_set(c)} | {_physics(c)} | {d}{cells(s)} | {_date(c)} | "
                        f"{_cmd(name)} |")
     return out
 
@@ -173,20 +192,21 @@ def block() -> str:
     out += ["**Single objects** (50 objects x 10 seeded poses = 500 trials, mu 0.4; paper table 5: EDINet 97.2 % "
             "on a real robot; *set*: ycb50 (the default, real YCB scans) or household50; the networks are "
             "re-run as they are retrained (issue 14), and each network's row names the data and epoch of the checkpoint that ran it; *depth*: the sensor model the policy saw, `stereo` = the "
-            "training data's noise; per-object ceiling: `experiments/ycb50/ceiling.md`):", "",
-            "| policy | set | physics | depth | success | damage | drop | IK failure | date (UTC) | command |",
-            "|---|---|---|---|---|---|---|---|---|---|"]
-    out += _rows(SINGLE, lambda t: f"{t['success']}/{t['trials']} ({100 * t['success_rate']:.1f} %) | "
-                                   f"{t['damage']} | {t['drop']} | {t['ik_failure']}", 4, depth=True)
+            "training data's noise; *r(w_o, W) / line*: Pearson correlation over the run's grasps of the policy's "
+            "own opening (before a fixed-width rule or the hand's 80 mm clip) with the object's narrowest width, "
+            "capped at 80 mm, and with its width across the executed jaw line (`simgrasp.bench.width_stats`); "
+            "per-object ceiling: `experiments/ycb50/ceiling.md`):", "",
+            "| policy | set | physics | depth | success | damage | drop | IK failure | r(w_o, W) / line | date (UTC) "
+            "| command |",
+            "|---|---|---|---|---|---|---|---|---|---|---|"]
+    out += _rows(SINGLE, lambda s: f"{_success(s['total'])} | {s['total']['damage']} | {s['total']['drop']} | "
+                                   f"{s['total']['ik_failure']} | {_width_r(s)}", 5, depth=True)
     out += ["", "**Clutter clearing** (20 episodes x 15 objects dumped from a box; paper table 6: EDINet 93.7 % "
             "grasp success with adaptive width, 88 % with fixed width, real robot):", "",
             "| policy | set | physics | grasp success | declutter, of drawn | declutter, of start (VGN) | damage | "
             "collisions | date (UTC) | command |",
             "|---|---|---|---|---|---|---|---|---|---|"]
-    out += _rows(CLUTTER, lambda t: f"{t['successes']}/{t['attempts']} ({100 * t['grasp_success_rate']:.1f} %) | "
-                                    f"{t['removed']}/{t['n_objects']} ({100 * t['declutter_rate']:.1f} %) | "
-                                    f"{t['removed']}/{t['n_start']} ({100 * t['declutter_rate_start']:.1f} %) | "
-                                    f"{t['damage']} | {t['collisions']}", 5)
+    out += _rows(CLUTTER, lambda s: _clutter_cells(s["total"]), 5)
     out += ["", "**mu sweep** (w_c = mu w_o; 100 single-object grasps per mu; success % / damage %):", ""]
     # (the sweep's mu values may differ between runs made before and after issue 11: the header is the last's)
     mus = None

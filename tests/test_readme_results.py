@@ -38,3 +38,10 @@ def test_image_policy_rows_made_with_the_old_grasp_depth_are_marked():
     checked = dict(net, grasp_depth=0.03, check_fingers=True)
     assert "not the housing" in rr._physics({"run": checked})  # a finger check made before the housing's
     assert rr._physics({"run": dict(checked, clearance={"housing": True})}) == "40 N, flex"
+
+
+def test_the_width_correlation_cell_shows_both_correlations_or_nothing():
+    rr = _module()
+    assert rr._width_r({"width_correlation": {"r_trials": 0.4087, "r_line": 0.4206}}) == "0.41 / 0.42"
+    assert rr._width_r({"width_correlation": {"r_trials": None, "r_line": -0.0152}}) == "- / -0.02"
+    assert rr._width_r({}) == ""  # a summary made before the correlation was computed
