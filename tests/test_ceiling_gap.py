@@ -2,7 +2,6 @@
 other trials are refused."""
 from __future__ import annotations
 
-import importlib.util
 import json
 from pathlib import Path
 
@@ -13,17 +12,10 @@ RES = ROOT / "experiments" / "results"
 RUNS = ["single-edinet-ycb50", "single-ggcnn-ycb50"]
 
 
-def _module():
-    spec = importlib.util.spec_from_file_location("ceiling_gap", ROOT / "experiments" / "ceiling_gap.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
 @pytest.mark.skipif(not all((RES / r / "trials.jsonl").is_file() for r in RUNS + ["single-oracle"]),
                     reason="committed ycb50 runs absent")
-def test_counts_match_the_summaries_and_other_trials_are_refused(tmp_path):
-    cg = _module()
+def test_counts_match_the_summaries_and_other_trials_are_refused(experiment, tmp_path):
+    cg = experiment("ceiling_gap")
     out = tmp_path / "gap.md"
     assert cg.main(["--runs", *RUNS, "--out", str(out)]) == 0
     text = out.read_text()

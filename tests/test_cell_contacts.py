@@ -122,18 +122,13 @@ def test_lean_monitor_matches_the_reference_on_a_flex_object(monitor_pass):
         cell.close()
 
 
-def test_a_tall_neighbour_under_the_hand_is_touched_by_the_hand_not_the_fingers():
+def test_a_tall_neighbour_under_the_hand_is_touched_by_the_hand_not_the_fingers(box_beside_post):
     """A 24 cm post 9 cm from a small box, along the jaw line: the open fingers (outer faces 61 mm from the
     centre) pass beside it, the hand's housing (205 mm long, its underside 54 mm above the fingertips,
     ``assets/panda/hand_body.xml``) comes down on it.  A post across the jaw line, 9 cm off, is touched by nothing."""
-    post = ObjectSpec("post", [Part("box", size=(0.015, 0.015, 0.12), pos=(0, 0, 0.12))], mass=0.3,
-                      friction=0.8)
     for offset, hit in (((0.09, 0.0), True), ((0.0, 0.09), False)):
-        cell = Cell([box(), post])
+        cell = box_beside_post(offset)
         try:
-            cell.set_object_pose("box", (0.5, 0.0, cell.resting_height("box")))
-            cell.set_object_pose("post", (0.5 + offset[0], offset[1], cell.resting_height("post")))
-            assert cell.settle(1.0)
             out = cell.execute(WorldGrasp(np.array([0.5, 0.0, 0.03]), 0.0, 0.08, 0.02), "box")
             assert out.collision == hit
             assert ("post" in out.extra.get("touched_by_hand_or_arm", [])) == hit

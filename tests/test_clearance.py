@@ -279,21 +279,13 @@ def test_a_real_trial_tries_the_grasp_whose_fingers_clear_the_object(tmp_path):
                  "--check-fingers", "--out", str(tmp_path / "o"), "--no-progress"]) == 2
 
 
-def test_on_the_cell_camera_the_check_sees_the_post_the_housing_would_hit():
+def test_on_the_cell_camera_the_check_sees_the_post_the_housing_would_hit(box_beside_post):
     """The scene of test_cell_contacts' housing test, seen by the cell's own RGB-D camera: the grasp whose
     housing comes down on the 24 cm post (the physics records it) is blocked, the one beside it is clear."""
-    from simgrasp.objects.primitives import box
-    from simgrasp.objects.spec import ObjectSpec, Part
-    from simgrasp.simulation import Cell
-
-    post = ObjectSpec("post", [Part("box", size=(0.015, 0.015, 0.12), pos=(0, 0, 0.12))], mass=0.3, friction=0.8)
     g = WorldGrasp(np.array([0.5, 0.0, 0.03]), 0.0, 0.08, 0.02)
     for offset, hit in (((0.09, 0.0), True), ((0.0, 0.09), False)):
-        cell = Cell([box(), post])
+        cell = box_beside_post(offset)
         try:
-            cell.set_object_pose("box", (0.5, 0.0, cell.resting_height("box")))
-            cell.set_object_pose("post", (0.5 + offset[0], offset[1], cell.resting_height("post")))
-            assert cell.settle(1.0)
             obs = cell.observe()
             tz = cell.workspace.table_z
             assert blocked_shares(g, obs.depth, obs.camera, tz) == (0.0, 0.0)

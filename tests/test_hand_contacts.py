@@ -2,7 +2,6 @@
 agree with the runs' summaries."""
 from __future__ import annotations
 
-import importlib.util
 import json
 from pathlib import Path
 
@@ -12,15 +11,8 @@ ROOT = Path(__file__).resolve().parents[1]
 RES = ROOT / "experiments" / "results"
 
 
-def _module():
-    spec = importlib.util.spec_from_file_location("hand_contacts", ROOT / "experiments" / "hand_contacts.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
-def test_counts_on_known_attempts():
-    hc = _module()
+def test_counts_on_known_attempts(experiment):
+    hc = experiment("hand_contacts")
     log = [
         {"target": "a", "success": False, "extra": {"touched_by_hand_or_arm": ["b"]},
          "plan_info": {"housing_blocked": 1, "blocked": 2, "order": [0, 1]}},           # neighbour, failed, all blocked
@@ -36,8 +28,8 @@ def test_counts_on_known_attempts():
 
 @pytest.mark.skipif(not (RES / "clutter-edinet-fingers-ycb50" / "trials.jsonl").is_file(),
                     reason="committed clutter run absent")
-def test_the_report_counts_every_attempt_of_the_committed_runs(tmp_path):
-    hc = _module()
+def test_the_report_counts_every_attempt_of_the_committed_runs(experiment, tmp_path):
+    hc = experiment("hand_contacts")
     runs = ["clutter-edinet-fingers-ycb50", "single-edinet-ycb50"]
     out = tmp_path / "hc.md"
     assert hc.main(["--runs", *runs, "--out", str(out)]) == 0

@@ -2,21 +2,13 @@
 from __future__ import annotations
 
 import hashlib
-import importlib.util
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _module():
-    spec = importlib.util.spec_from_file_location("readme_results", ROOT / "experiments" / "readme_results.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
-def test_a_network_row_names_its_checkpoint():
-    rr = _module()
+def test_a_network_row_names_its_checkpoint(experiment):
+    rr = experiment("readme_results")
     shipped = ROOT / "models" / "edinet_rgbd.pt"
     sha = hashlib.sha256(shipped.read_bytes()).hexdigest()
     note = rr._model({"identity": {"checkpoint_sha256": sha}})
@@ -27,8 +19,8 @@ def test_a_network_row_names_its_checkpoint():
     assert rr._model({"identity": {"checkpoint_sha256": None}}) == ""  # the oracles run no network
 
 
-def test_image_policy_rows_made_with_the_old_grasp_depth_are_marked():
-    rr = _module()
+def test_image_policy_rows_made_with_the_old_grasp_depth_are_marked(experiment):
+    rr = experiment("readme_results")
     net = {"policy": {"kind": "network", "name": "edinet"}, "grasp_force": 40.0}
     assert "20 mm deep" in rr._physics({"run": net})  # a run config from before grasp_depth was recorded
     assert rr._physics({"run": dict(net, grasp_depth=0.03)}) == "40 N, flex"
@@ -40,8 +32,8 @@ def test_image_policy_rows_made_with_the_old_grasp_depth_are_marked():
     assert rr._physics({"run": dict(checked, clearance={"housing": True})}) == "40 N, flex"
 
 
-def test_the_width_correlation_cell_shows_both_correlations_or_nothing():
-    rr = _module()
+def test_the_width_correlation_cell_shows_both_correlations_or_nothing(experiment):
+    rr = experiment("readme_results")
     assert rr._width_r({"width_correlation": {"r_trials": 0.4087, "r_line": 0.4206}}) == "0.41 / 0.42"
     assert rr._width_r({"width_correlation": {"r_trials": None, "r_line": -0.0152}}) == "- / -0.02"
     assert rr._width_r({}) == ""  # a summary made before the correlation was computed
