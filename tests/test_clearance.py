@@ -167,7 +167,7 @@ def test_the_housing_area_is_the_area_seen_from_above_on_a_tilted_camera():
     T[:3, 3] = [0.0, -CAM_H * np.tan(a), CAM_H]  # looks at the origin
     cam = CameraModel(K, T, 640, 480)
     vv, uu = np.mgrid[0:cam.height, 0:cam.width].astype(float)
-    # exact z-depth of the table (z = 0) and of the post's top (z = 0.24, |x|, |y - 0.09| < 15 mm)
+    # exact z-depth of the table (z = 0) and of the post's top (z = 0.24, |x|, |y - 0.08| < 15 mm)
     ray = np.stack([(uu - 319.5) / 600.0, (vv - 239.5) / 600.0, np.ones_like(uu)], axis=-1) @ T[:3, :3].T
     depth = -CAM_H / ray[..., 2]
     d_top = (0.24 - CAM_H) / ray[..., 2]

@@ -65,6 +65,7 @@ from simgrasp.hand import (
     HOUSING_WIDTH,
 )
 
+#: The share of a finger's footprint that blocks it; also sets the housing's blocking area (one home).
 _BLOCKED_SHARE = 0.25
 
 
@@ -157,10 +158,8 @@ def _seen(corners: np.ndarray, z_lo: float, depth: np.ndarray, camera: CameraMod
     if not ok.any():
         return np.empty((0, 3)), np.empty(0)
     u, v, z = uu[ok], vv[ok], d[ok]
-    K = camera.K
-    ray = np.stack([(u - K[0, 2]) / K[0, 0], (v - K[1, 2]) / K[1, 1], np.ones_like(z)], axis=-1)
-    vertical = np.abs(ray @ camera.T_world_cam[2, :3])
-    area = z ** 2 / (K[0, 0] * K[1, 1] * np.maximum(vertical, 1e-6))
+    vertical = np.abs(camera.pixel_to_camera(u, v, 1.0) @ camera.T_world_cam[2, :3])
+    area = z ** 2 / (camera.K[0, 0] * camera.K[1, 1] * np.maximum(vertical, 1e-6))
     return camera.pixel_to_world(u, v, z), area
 
 
@@ -211,17 +210,21 @@ def housing_blocked_area(grasp: WorldGrasp, depth: np.ndarray, camera: CameraMod
     return float(area[inside & (p[:, 2] > z_under)].sum())
 
 
+def _assess(grasp: WorldGrasp, depth: np.ndarray, camera: CameraModel, table_z: float, cfg: ClearanceConfig
+            ) -> tuple[float, float, bool, bool]:
+    """The larger finger share, the housing's area (0, not read, with ``cfg.housing`` off), and whether
+    each blocks."""
+    share = max(blocked_shares(grasp, depth, camera, table_z, cfg))
+    area = housing_blocked_area(grasp, depth, camera, table_z, cfg) if cfg.housing else 0.0
+    return share, area, share >= cfg.blocked_share, cfg.housing and area >= cfg.housing_area
+
+
 def is_clear(grasp: WorldGrasp, depth: np.ndarray, camera: CameraModel, table_z: float,
              cfg: ClearanceConfig = ClearanceConfig()) -> bool:
     """Neither finger is blocked (:func:`blocked_shares` under ``cfg.blocked_share``), nor, with
     ``cfg.housing``, the housing (:func:`housing_blocked_area` under ``cfg.housing_area``)."""
-    if _blocks(max(blocked_shares(grasp, depth, camera, table_z, cfg)), cfg):
-        return False
-    return not (cfg.housing and housing_blocked_area(grasp, depth, camera, table_z, cfg) >= cfg.housing_area)
-
-
-def _blocks(share: float, cfg: ClearanceConfig) -> bool:
-    return share >= cfg.blocked_share
+    _, _, finger, housing = _assess(grasp, depth, camera, table_z, cfg)
+    return not (finger or housing)
 
 
 def order_by_clearance(grasps: Sequence[WorldGrasp], depth: np.ndarray, camera: CameraModel, table_z: float,
@@ -234,16 +237,13 @@ def order_by_clearance(grasps: Sequence[WorldGrasp], depth: np.ndarray, camera: 
     blocked either way; and ``order``: the 0-based given positions in the returned order (the executed
     grasp's ``rank`` counts in the returned list).
     """
-    shares = [max(blocked_shares(g, depth, camera, table_z, cfg)) for g in grasps]
-    fingers = [_blocks(b, cfg) for b in shares]
-    info: dict[str, Any] = {"finger_blocked_share": [round(b, 3) for b in shares], "fingers_blocked": sum(fingers)}
-    blocked = fingers
+    found = [_assess(g, depth, camera, table_z, cfg) for g in grasps]
+    info: dict[str, Any] = {"finger_blocked_share": [round(f[0], 3) for f in found],
+                            "fingers_blocked": sum(f[2] for f in found)}
     if cfg.housing:
-        areas = [housing_blocked_area(g, depth, camera, table_z, cfg) for g in grasps]
-        housing = [a >= cfg.housing_area for a in areas]
-        info["housing_blocked_mm2"] = [round(a * 1e6, 1) for a in areas]
-        info["housing_blocked"] = sum(housing)
-        blocked = [f or h for f, h in zip(fingers, housing)]
+        info["housing_blocked_mm2"] = [round(f[1] * 1e6, 1) for f in found]
+        info["housing_blocked"] = sum(f[3] for f in found)
+    blocked = [f[2] or f[3] for f in found]
     order = [i for i, x in enumerate(blocked) if not x] + [i for i, x in enumerate(blocked) if x]
     info["blocked"] = sum(blocked)
     info["order"] = order
