@@ -1,6 +1,7 @@
 """Training and evaluation on a tiny synthetic Jacquard-format set: the loss falls, the trained
 net beats an untrained one on the rectangle metric, runs are seeded and resumable."""
 import json
+from pathlib import Path
 
 import cv2
 import numpy as np
@@ -16,6 +17,7 @@ from simgrasp.data.writer import write_sample
 from simgrasp.errors import SimgraspError
 from simgrasp.grasp.metric import max_iou
 from simgrasp.grasp.rect import params_to_rects
+from simgrasp.nets import train as train_mod
 from simgrasp.nets.checkpoint import load_checkpoint
 from simgrasp.nets.detector import Detector
 from simgrasp.nets.evaluate import evaluate_checkpoint, evaluate_net
@@ -158,6 +160,31 @@ def test_bf16_training_is_seeded_learns_and_writes_a_plain_fp32_checkpoint(data,
         train(TrainConfig(**{**cfg("bf", "fp32").to_dict(), "epochs": 4}), progress=False)
     with pytest.raises(SimgraspError, match="precision must be one of"):
         TrainConfig(data=str(data), out=str(tmp_path / "x"), precision="fp16")
+
+
+def test_native_bf16_agrees_with_the_cpu_flags():
+    try:
+        flags = set(Path("/proc/cpuinfo").read_text().split())
+    except OSError:
+        pytest.skip("no /proc/cpuinfo")
+    assert train_mod.native_bf16() == bool(flags & {"amx_tile", "avx512_bf16"})
+
+
+def test_bf16_on_a_cpu_that_emulates_it_warns_and_keeps_bf16(data, tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(train_mod, "native_bf16", lambda: False)
+
+    def cfg(out, precision):
+        return TrainConfig(data=str(data), out=str(tmp_path / out), size=SIZE, epochs=1, batch_size=8,
+                           fractions=(0.6, 0.2, 0.2), threads=1, seed=5, precision=precision)
+
+    train(cfg("bf", "bf16"), progress=False)
+    assert "without AMX or AVX512-BF16" in capsys.readouterr().err
+    assert load_checkpoint(tmp_path / "bf" / "last.pt").provenance["train_config"]["precision"] == "bf16"
+    train(cfg("fp", "fp32"), progress=False)
+    assert "AVX512-BF16" not in capsys.readouterr().err
+    monkeypatch.setattr(train_mod, "native_bf16", lambda: True)
+    train(cfg("bf2", "bf16"), progress=False)
+    assert "AVX512-BF16" not in capsys.readouterr().err
 
 
 def test_clear_errors(data, run, tmp_path):

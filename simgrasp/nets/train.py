@@ -67,6 +67,7 @@ from simgrasp.nets.evaluate import evaluate_net, label_jaw_length
 from simgrasp.nets.losses import MASKS, Q_LOSSES, grasp_loss
 from simgrasp.nets.registry import ModelConfig, build_model
 from simgrasp.nets.width_unit import WIDTH_UNITS, resolve_width_scale
+from simgrasp.runner import warn
 
 LOG_FIELDS = ["epoch", "samples_seen", "lr", "train_loss", "train_q", "train_cos", "train_sin", "train_width",
               "val_loss", "val_acc", "val_acc_width", "val_width_err", "best", "seconds", "cpu_seconds"]
@@ -184,6 +185,14 @@ def train_step(net: nn.Module, opt: torch.optim.Optimizer, batch: dict[str, torc
     return loss, parts
 
 
+def native_bf16() -> bool:
+    """Whether this CPU computes bf16 in hardware (AMX tiles or AVX512-BF16).  Elsewhere torch emulates
+    it: on an AVX2-only CPU a bf16 training step was 6-12x slower than fp32 (benchmarks/bench_train_step-avx2.md)."""
+    cpu = torch.cpu  # torch's own CPU-feature probes; private, hence the guard
+    probes = [getattr(cpu, name, None) for name in ("_is_amx_tile_supported", "_is_avx512_bf16_supported")]
+    return any(bool(p()) for p in probes if callable(p))
+
+
 def _plain_state(net: nn.Module) -> dict[str, torch.Tensor]:
     """The state_dict with contiguous (NCHW) tensors: training runs channels-last, checkpoints do not show it."""
     return {k: v.contiguous() for k, v in net.state_dict().items()}
@@ -231,6 +240,10 @@ def train(cfg: TrainConfig, resume: bool | None = None, progress: bool = True,
     """
     if cfg.threads:
         torch.set_num_threads(int(cfg.threads))
+    if cfg.precision == "bf16" and not native_bf16():
+        # not switched to fp32 behind the user's back: precision is part of the run (its weights differ)
+        warn("--precision bf16 on a CPU without AMX or AVX512-BF16: torch emulates bf16, 6-12x slower than "
+             "fp32 here (benchmarks/bench_train_step-avx2.md); --precision fp32 trains faster, to other weights")
     if cfg.depth is None:
         cfg.depth = default_depth(cfg.data)
     out = Path(cfg.out)
