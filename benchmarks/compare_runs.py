@@ -2,8 +2,10 @@
 
     python benchmarks/compare_runs.py RUN_A RUN_B
 
-Prints the number of trials compared and every difference; exit code 1 when they differ.  Used to
-check that a speed change leaves every outcome as it was (the same command before and after).
+Prints the number of trials compared, every difference, then the records whose outcome differs (a
+trial's status, an episode's successes / attempts / cleared); exit code 1 when they differ at all.  Used to
+check that a speed change leaves every record as it was (the same command before and after), and how far a
+run on another machine reproduces a committed one.
 """
 from __future__ import annotations
 
@@ -44,6 +46,22 @@ def differences(a: dict[str, dict], b: dict[str, dict]) -> list[str]:
     return out
 
 
+#: What a record's outcome is: a single-object trial's status, a clutter episode's counts.
+OUTCOME = ("status", "successes", "attempts", "cleared")
+
+
+def outcome_changes(a: dict[str, dict], b: dict[str, dict]) -> list[str]:
+    """The records in both whose outcome differs, as ``id: A -> B``: the line a reproduction reads first,
+    since last-digit differences elsewhere (another CPU's rounding) need not change any outcome."""
+    out = []
+    for k in a:
+        if k in b:
+            oa, ob = ([r.get(f) for f in OUTCOME if f in r] for r in (a[k], b[k]))
+            if oa != ob:
+                out.append(f"{k}: {'/'.join(map(str, oa))} -> {'/'.join(map(str, ob))}")
+    return out
+
+
 def main(argv: list[str]) -> int:
     if len(argv) != 2:
         print(__doc__.strip().splitlines()[2].strip(), file=sys.stderr)
@@ -53,6 +71,9 @@ def main(argv: list[str]) -> int:
     print(f"{len(a)} vs {len(b)} trials, {len(diff)} differences (timing fields left out)")
     for line in diff:
         print("  " + line)
+    changed = outcome_changes(a, b)
+    print(f"outcome differs in {len(changed)} of {len(set(a) & set(b))} records in both"
+          + "".join(f"\n  {line}" for line in changed))
     return 1 if diff else 0
 
 

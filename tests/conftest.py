@@ -7,18 +7,29 @@ import pytest
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-EXPERIMENTS = Path(__file__).resolve().parents[1] / "experiments"
+ROOT = Path(__file__).resolve().parents[1]
+EXPERIMENTS = ROOT / "experiments"
+
+
+def _script_loader(folder: Path):
+    def load(name: str) -> ModuleType:
+        spec = importlib.util.spec_from_file_location(name, folder / f"{name}.py")
+        mod = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(mod)
+        return mod
+    return load
 
 
 @pytest.fixture
 def experiment():
     """Load a script of ``experiments/`` by its name: they are scripts run from anywhere, not a package."""
-    def load(name: str) -> ModuleType:
-        spec = importlib.util.spec_from_file_location(name, EXPERIMENTS / f"{name}.py")
-        mod = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(mod)
-        return mod
-    return load
+    return _script_loader(EXPERIMENTS)
+
+
+@pytest.fixture
+def benchmark_script():
+    """Load a script of ``benchmarks/`` by its name, as ``experiment`` does."""
+    return _script_loader(ROOT / "benchmarks")
 
 
 @pytest.fixture
