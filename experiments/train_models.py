@@ -35,7 +35,7 @@ IW_MODELS = ["edinet_rgbd", "edinet_rgb", "edinet_d", "ggcnn", "grconvnet"]
 SEED = 0
 #: bf16 autocast of the forward pass (fp32 weights, optimizer, losses): on this project's CPU (AMX) an EDINet
 #: step is 2.6x faster than fp32 NCHW (benchmarks/bench_train_step.md), which brings the 100 k-sample
-#: budget within a session.  Only there: on an AVX2-only CPU torch emulates bf16 and a step is 6-12x slower
+#: budget within a session.  Only there: on an AVX2-only CPU torch emulates bf16 and a step is 5-12x slower
 #: than fp32 (benchmarks/bench_train_step-avx2.md; `simgrasp train` warns).  Kept, since it is the recipe the
 #: shipped checkpoints record; on such a CPU run their `simgrasp train` command with --precision fp32 instead.
 PRECISION = "bf16"

@@ -187,7 +187,7 @@ def train_step(net: nn.Module, opt: torch.optim.Optimizer, batch: dict[str, torc
 
 def native_bf16() -> bool:
     """Whether this CPU computes bf16 in hardware (AMX tiles or AVX512-BF16).  Elsewhere torch emulates
-    it: on an AVX2-only CPU a bf16 training step was 6-12x slower than fp32 (benchmarks/bench_train_step-avx2.md)."""
+    it: on an AVX2-only CPU a bf16 training step was 5-12x slower than fp32 (benchmarks/bench_train_step-avx2.md)."""
     cpu = torch.cpu  # torch's own CPU-feature probes; private, hence the guard
     probes = [getattr(cpu, name, None) for name in ("_is_amx_tile_supported", "_is_avx512_bf16_supported")]
     return any(bool(p()) for p in probes if callable(p))
@@ -242,8 +242,8 @@ def train(cfg: TrainConfig, resume: bool | None = None, progress: bool = True,
         torch.set_num_threads(int(cfg.threads))
     if cfg.precision == "bf16" and not native_bf16():
         # not switched to fp32 behind the user's back: precision is part of the run (its weights differ)
-        warn("--precision bf16 on a CPU without AMX or AVX512-BF16: torch emulates bf16, 6-12x slower than "
-             "fp32 here (benchmarks/bench_train_step-avx2.md); --precision fp32 trains faster, to other weights")
+        warn("--precision bf16 on a CPU without AMX or AVX512-BF16: torch emulates bf16, 5-12x slower than "
+             "fp32 on the AVX2 CPU of benchmarks/bench_train_step-avx2.md; --precision fp32 trains faster, to other weights")
     if cfg.depth is None:
         cfg.depth = default_depth(cfg.data)
     out = Path(cfg.out)
