@@ -69,7 +69,8 @@ def report() -> str:
                   f"{100 * t['declutter_rate_start']:.1f}% of start")
         prov = cfg["provenance"]
         m = prov.get("machine") or {}
-        machine = f"{m.get('host', '?')}, {m.get('cpus', '?')} CPUs" if m else "not recorded"
+        isa = "+".join(prov.get("isas") or [])  # runs made before the CPU's instruction set was recorded have none
+        machine = f"{m.get('host', '?')}, {m.get('cpus', '?')} CPUs{', ' + isa if isa else ''}" if m else "not recorded"
         rows.append(f"| {d.name} | {prov['date']} | `{str(prov.get('git_commit'))[:12]}` | {machine} | "
                     f"{timing['workers']} | {timing.get('backend', 'local')} | "
                     f"{wall:.0f} s | <= {goal:.0f} s | {'yes' if wall <= goal else 'NO'} | {result} |")

@@ -301,6 +301,28 @@ def test_other_mujoco_version_refuses_resume_and_report_warns(nograsp_run, tmp_p
     assert f"simulated with mujoco 4.0.1, mujoco {installed} is installed" in capsys.readouterr().err
 
 
+def test_resuming_on_a_cpu_of_another_instruction_set_warns_and_records_both(nograsp_run, tmp_path, capsys):
+    from simgrasp.runner.cpu import cpu_isa
+
+    pol, src = nograsp_run
+    here = cpu_isa()
+    if here is None:
+        pytest.skip("no x86 CPU flags in /proc/cpuinfo")
+    run = _copy(src, tmp_path)
+    cfg = json.loads((run / "config.json").read_text())
+    assert cfg["provenance"]["machine"]["isa"] == here and cfg["provenance"]["isas"] == [here]
+    other = "baseline" if here != "baseline" else "avx2"
+    cfg["provenance"]["isas"] = [other]
+    (run / "config.json").write_text(json.dumps(cfg))
+    rc, out, err = _bench(capsys, pol, "--trials", "2", "--out", str(run))
+    assert rc == 0 and f"was run on a CPU with {other} and continues on one with {here}" in err
+    assert json.loads((run / "config.json").read_text())["provenance"]["isas"] == [other, here]
+    rc, out, err = _bench(capsys, pol, "--trials", "2", "--out", str(run))  # both recorded: no new warning
+    assert rc == 0 and "continues on one with" not in err
+    rc, out, err = _bench(capsys, pol, "--trials", "2", "--out", str(run), "--restart")
+    assert rc == 0 and json.loads((run / "config.json").read_text())["provenance"]["isas"] == [here]
+
+
 # --- validation before any work --------------------------------------------------------------
 
 

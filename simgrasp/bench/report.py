@@ -59,7 +59,8 @@ def _header(title: str, cfg: dict) -> list[str]:
         f"`{prov.get('git_commit') or 'unknown'}`), policy **{_setting(run)}**, object set `{run['objects']}`, "
         f"seed {run['seed']}. {_sensor(run)}",
         "",
-        f"Run on {m.get('host', '?')} ({m.get('platform', '?')}, {m.get('cpus', '?')} CPUs), "
+        f"Run on {m.get('host', '?')} ({m.get('platform', '?')}, {m.get('cpus', '?')} CPUs"
+        f"{', ' + '+'.join(prov['isas']) if prov.get('isas') else ''}), "
         f"started {prov.get('created', '?')}, last run {prov.get('date', '?')}. Rerun (resumes if unfinished):",
         "",
         "```",

@@ -24,6 +24,8 @@ from typing import Any
 import simgrasp
 from simgrasp.bench.identity import changes, git_commit
 from simgrasp.errors import SimgraspError
+from simgrasp.runner import warn
+from simgrasp.runner.cpu import cpu_isa, cpu_model
 
 CONFIG = "config.json"
 TRIALS = "trials.jsonl"
@@ -64,7 +66,7 @@ def provenance(command: list[str]) -> dict:
         "git_commit": git_commit(),
         "versions": versions,
         "machine": {"host": platform.node(), "platform": platform.platform(), "cpus": os.cpu_count(),
-                    "processor": platform.processor() or platform.machine()},
+                    "processor": platform.processor() or platform.machine(), "cpu": cpu_model(), "isa": cpu_isa()},
         "date": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M:%S UTC"),
     }
 
@@ -81,6 +83,20 @@ def _diff(a: dict, b: dict, prefix: str = "") -> list[str]:
         elif va != vb:
             out.append(f"{prefix}{k}: {va} -> {vb}")
     return out
+
+
+def _isas_on_resume(out_dir: Path, old: dict, isa: str | None) -> list[str]:
+    """The instruction sets of the CPUs that ran a folder (``provenance.isas``), this one added.
+
+    Resuming on another is allowed (the results stay valid) but warned about: its records will not be
+    byte-for-byte those one kind of CPU makes (:mod:`simgrasp.runner.cpu`).  Only the CPU that runs the
+    command is seen, not a Ray cluster's other nodes.
+    """
+    seen = list(old.get("isas") or [x for x in [(old.get("machine") or {}).get("isa")] if x])
+    if isa and seen and isa not in seen:
+        warn(f"{out_dir} was run on a CPU with {', '.join(seen)} and continues on one with {isa}: its records "
+             f"will not be bit-identical to a run made on one kind of CPU (rerun with --restart for that)")
+    return seen + [isa] if isa and isa not in seen else seen
 
 
 #: What ``--restart`` removes from a run folder (everything a run writes except config.json).
@@ -124,6 +140,7 @@ def prepare(out_dir: Path, run: dict, command: list[str], identity: dict | None 
             prov["created"] = prov["date"]
         else:
             prov["created"] = old.get("provenance", {}).get("created", old.get("provenance", {}).get("date"))
+            prov["isas"] = _isas_on_resume(out_dir, old.get("provenance", {}), prov["machine"]["isa"])
     else:
         if out_dir.exists() and (out_dir / TRIALS).exists():
             raise SimgraspError(f"{out_dir} has {TRIALS} but no {CONFIG}: not a simgrasp run folder")
@@ -132,6 +149,7 @@ def prepare(out_dir: Path, run: dict, command: list[str], identity: dict | None 
         except OSError as exc:
             raise SimgraspError(f"cannot create run folder {out_dir}: {exc.strerror or exc}") from None
         prov["created"] = prov["date"]
+    prov.setdefault("isas", [prov["machine"]["isa"]] if prov["machine"]["isa"] else [])
     cfg = {"run": run, "provenance": prov}
     if identity is not None:
         cfg["identity"] = identity

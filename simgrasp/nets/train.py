@@ -68,6 +68,7 @@ from simgrasp.nets.losses import MASKS, Q_LOSSES, grasp_loss
 from simgrasp.nets.registry import ModelConfig, build_model
 from simgrasp.nets.width_unit import WIDTH_UNITS, resolve_width_scale
 from simgrasp.runner import warn
+from simgrasp.runner.cpu import cpu_isa, cpu_model
 
 LOG_FIELDS = ["epoch", "samples_seen", "lr", "train_loss", "train_q", "train_cos", "train_sin", "train_width",
               "val_loss", "val_acc", "val_acc_width", "val_width_err", "best", "seconds", "cpu_seconds"]
@@ -206,6 +207,7 @@ def _machine() -> dict:
     """Where the run trained, for the model card's training cost."""
     return {"node": platform.node(), "machine": platform.machine(), "processor": platform.processor() or None,
             "cpus": os.cpu_count(), "torch_threads": torch.get_num_threads(), "device": "cpu",
+            "cpu": cpu_model(), "isa": cpu_isa(),
             "python": platform.python_version()}
 
 
