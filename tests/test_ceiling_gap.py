@@ -29,3 +29,16 @@ def test_counts_match_the_summaries_and_other_trials_are_refused(experiment, tmp
     assert first == s["trials"] - s["success"]
     if (RES / "single-oracle-seed1" / "trials.jsonl").is_file():  # another seed: other poses
         assert cg.main(["--runs", "single-oracle-seed1", "--out", str(tmp_path / "x.md")]) == 2
+
+
+def test_same_trials_are_told_by_their_seeds_not_by_where_the_physics_settled(experiment):
+    cg = experiment("ceiling_gap")
+    a = {"mug-p00": {"seed": 11, "object_pose": {"pos": [0.5, 0.1, 0.03]}},
+         "cup-p00": {"seed": 12, "object_pose": {"pos": [0.4, 0.0, 0.02]}}}
+    settled_elsewhere = {"mug-p00": a["mug-p00"], "cup-p00": {"seed": 12, "object_pose": {"pos": [0.4001, 0.0, 0.02]}}}
+    assert cg.same_trials(a, settled_elsewhere)  # another CPU's settle of the same trial
+    assert not cg.same_trials(a, {**a, "cup-p00": {"seed": 13, "object_pose": a["cup-p00"]["object_pose"]}})
+    assert not cg.same_trials(a, {"mug-p00": a["mug-p00"]})
+    no_seeds = {k: {"object_pose": v["object_pose"]} for k, v in a.items()}
+    assert cg.same_trials(no_seeds, no_seeds)
+    assert not cg.same_trials(no_seeds, {k: {"object_pose": v["object_pose"]} for k, v in settled_elsewhere.items()})
