@@ -11,6 +11,7 @@ from simgrasp.bench.replay import differences, outcome_view, replay
 from simgrasp.bench.summary import kind
 from simgrasp.cli import main
 from simgrasp.runner import read_results
+from simgrasp.runner.cpu import cpu_isa
 
 # With the geometric oracle (it never tries a grasp, so it also makes failures) at seed 0: the AA battery is lifted, the bowl slips out of a squeeze that held it,
 # a box of brittle material (cracks at 35 N, under the default 40 N grasp) is damaged.  Measured with
@@ -101,7 +102,15 @@ def test_replay_says_so_loudly_when_the_outcome_differs(run, tmp_path, capsys):
         for r in recs.values():
             fh.write(json.dumps(r) + "\n")
     assert main(["bench", "replay", str(bad), "--trial", tid]) == 3
-    assert "REPLAY MISMATCH" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "REPLAY MISMATCH" in err and "instruction set" not in err  # made on this CPU
+    cfg = json.loads((bad / "config.json").read_text())
+    cfg["provenance"]["isas"] = ["some-other-isa"]
+    (bad / "config.json").write_text(json.dumps(cfg))
+    assert main(["bench", "replay", str(bad), "--trial", tid]) == 3
+    err = capsys.readouterr().err
+    if cpu_isa() is not None:
+        assert f"made on a CPU with some-other-isa, this one has {cpu_isa()}" in err
 
 
 def test_replay_of_an_old_record_without_exact_grasp_uses_the_rounded_one(run, tmp_path):

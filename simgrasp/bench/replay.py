@@ -32,6 +32,7 @@ from simgrasp.bench.summary import kind
 from simgrasp.errors import SimgraspError
 from simgrasp.grasp.grasp import WorldGrasp
 from simgrasp.runner import TrialSpec, read_results
+from simgrasp.runner.cpu import cpu_isa
 
 if TYPE_CHECKING:
     from simgrasp.observation import Observation
@@ -98,6 +99,9 @@ class Replay:
     recorded: dict
     differences: list[str] = field(default_factory=list)
     exact_grasps: bool = True
+    #: "RUN'S -> THIS" when the run was made on CPUs of other instruction sets than this one (None: the same,
+    #: or not recorded): a mismatch can then be the other rounding alone (simgrasp.runner.cpu).
+    other_isa: str | None = None
 
     @property
     def matches(self) -> bool:
@@ -108,6 +112,9 @@ class Replay:
             return f"replay of {self.trial_id}: {describe(self.record)}, identical to the recorded outcome"
         why = "" if self.exact_grasps else (" (this run predates exact grasp records: the grasp was replayed from "
                                             "its rounded values)")
+        if self.other_isa:
+            why += (f" (the run was made on a CPU with {self.other_isa.replace(' -> ', ', this one has ')}: its "
+                    f"records are bit-identical only on that instruction set, so the difference may be rounding alone)")
         return (f"REPLAY MISMATCH for {self.trial_id}: replayed {describe(self.record)}, recorded "
                 f"{describe(self.recorded)}"
                 f"{why}; differing fields: {'; '.join(self.differences[:6])}"
@@ -210,4 +217,9 @@ def replay(run_dir: Path, trial_id: str, on_plan: PlanHook | None = None, object
             ctx.cells.pop(c).close()
     new["id"], new["seed"] = trial_id, spec.seed
     diffs = differences(outcome_view(new), outcome_view(rec))
-    return Replay(trial_id, new, rec, diffs, policy.exact)
+    return Replay(trial_id, new, rec, diffs, policy.exact, _other_isa(cfg))
+
+
+def _other_isa(cfg: dict) -> str | None:
+    made, here = (cfg.get("provenance") or {}).get("isas") or [], cpu_isa()
+    return f"{'+'.join(made)} -> {here}" if made and here and here not in made else None
