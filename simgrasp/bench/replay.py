@@ -99,9 +99,9 @@ class Replay:
     recorded: dict
     differences: list[str] = field(default_factory=list)
     exact_grasps: bool = True
-    #: "RUN'S -> THIS" when the run was made on CPUs of other instruction sets than this one (None: the same,
+    #: (the run's, this CPU's) instruction sets when the run was made on others than this one (None: the same,
     #: or not recorded): a mismatch can then be the other rounding alone (simgrasp.runner.cpu).
-    other_isa: str | None = None
+    other_isa: tuple[str, str] | None = None
 
     @property
     def matches(self) -> bool:
@@ -113,8 +113,9 @@ class Replay:
         why = "" if self.exact_grasps else (" (this run predates exact grasp records: the grasp was replayed from "
                                             "its rounded values)")
         if self.other_isa:
-            why += (f" (the run was made on a CPU with {self.other_isa.replace(' -> ', ', this one has ')}: its "
-                    f"records are bit-identical only on that instruction set, so the difference may be rounding alone)")
+            made, here = self.other_isa
+            why += (f" (the run was made on a CPU with {made}, this one has {here}: its records are bit-identical "
+                    f"only on that instruction set, so the difference may be rounding alone)")
         return (f"REPLAY MISMATCH for {self.trial_id}: replayed {describe(self.record)}, recorded "
                 f"{describe(self.recorded)}"
                 f"{why}; differing fields: {'; '.join(self.differences[:6])}"
@@ -220,6 +221,6 @@ def replay(run_dir: Path, trial_id: str, on_plan: PlanHook | None = None, object
     return Replay(trial_id, new, rec, diffs, policy.exact, _other_isa(cfg))
 
 
-def _other_isa(cfg: dict) -> str | None:
+def _other_isa(cfg: dict) -> tuple[str, str] | None:
     made, here = (cfg.get("provenance") or {}).get("isas") or [], cpu_isa()
-    return f"{'+'.join(made)} -> {here}" if made and here and here not in made else None
+    return ("+".join(made), here) if made and here and here not in made else None
