@@ -1,7 +1,6 @@
 """Training and evaluation on a tiny synthetic Jacquard-format set: the loss falls, the trained
 net beats an untrained one on the rectangle metric, runs are seeded and resumable."""
 import json
-from pathlib import Path
 
 import cv2
 import numpy as np
@@ -23,6 +22,7 @@ from simgrasp.nets.detector import Detector
 from simgrasp.nets.evaluate import evaluate_checkpoint, evaluate_net
 from simgrasp.nets.registry import build_model
 from simgrasp.nets.train import TrainConfig, train
+from simgrasp.runner.cpu import cpu_flags
 
 torch.set_num_threads(1)
 SIZE = 64  # network input; the source frames are H x W = 80 x 96, so preprocessing crops and scales
@@ -163,10 +163,9 @@ def test_bf16_training_is_seeded_learns_and_writes_a_plain_fp32_checkpoint(data,
 
 
 def test_native_bf16_agrees_with_the_cpu_flags():
-    try:
-        flags = set(Path("/proc/cpuinfo").read_text().split())
-    except OSError:
-        pytest.skip("no /proc/cpuinfo")
+    flags = cpu_flags()
+    if not flags:
+        pytest.skip("no x86 CPU flags in /proc/cpuinfo")
     assert train_mod.native_bf16() == bool(flags & {"amx_tile", "avx512_bf16"})
 
 

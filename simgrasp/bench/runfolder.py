@@ -85,8 +85,9 @@ def _diff(a: dict, b: dict, prefix: str = "") -> list[str]:
     return out
 
 
-def _isas_on_resume(out_dir: Path, old: dict, isa: str | None) -> list[str]:
-    """The instruction sets of the CPUs that ran a folder (``provenance.isas``), this one added.
+def _isas(out_dir: Path, old: dict, isa: str | None) -> list[str]:
+    """The instruction sets of the CPUs that ran a folder (``provenance.isas``), this one added; ``old``: the
+    provenance of the run resumed ({} for a new or restarted one).
 
     Resuming on another is allowed (the results stay valid) but warned about: its records will not be
     byte-for-byte those one kind of CPU makes (:mod:`simgrasp.runner.cpu`).  Only the CPU that runs the
@@ -125,6 +126,7 @@ def prepare(out_dir: Path, run: dict, command: list[str], identity: dict | None 
     out_dir = Path(out_dir)
     cfg_path = out_dir / CONFIG
     prov = provenance(command)
+    resumed: dict = {}
     if cfg_path.exists():
         old = read_json(cfg_path)
         changed = _diff(old.get("run", {}), json.loads(json.dumps(run)))
@@ -139,8 +141,8 @@ def prepare(out_dir: Path, run: dict, command: list[str], identity: dict | None 
             discard_results(out_dir)
             prov["created"] = prov["date"]
         else:
-            prov["created"] = old.get("provenance", {}).get("created", old.get("provenance", {}).get("date"))
-            prov["isas"] = _isas_on_resume(out_dir, old.get("provenance", {}), prov["machine"]["isa"])
+            resumed = old.get("provenance", {})
+            prov["created"] = resumed.get("created", resumed.get("date"))
     else:
         if out_dir.exists() and (out_dir / TRIALS).exists():
             raise SimgraspError(f"{out_dir} has {TRIALS} but no {CONFIG}: not a simgrasp run folder")
@@ -149,7 +151,7 @@ def prepare(out_dir: Path, run: dict, command: list[str], identity: dict | None 
         except OSError as exc:
             raise SimgraspError(f"cannot create run folder {out_dir}: {exc.strerror or exc}") from None
         prov["created"] = prov["date"]
-    prov.setdefault("isas", [prov["machine"]["isa"]] if prov["machine"]["isa"] else [])
+    prov["isas"] = _isas(out_dir, resumed, prov["machine"]["isa"])
     cfg = {"run": run, "provenance": prov}
     if identity is not None:
         cfg["identity"] = identity

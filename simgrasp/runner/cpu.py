@@ -36,10 +36,15 @@ def _cpuinfo() -> dict[str, str]:
     return out
 
 
+def cpu_flags() -> frozenset[str]:
+    """The first processor's flags in /proc/cpuinfo (empty where it lists no x86 flags)."""
+    return frozenset(_cpuinfo().get("flags", "").split())
+
+
 def cpu_isa() -> str | None:
     """This CPU's level (:func:`isa_from_flags`), or None where /proc/cpuinfo lists no x86 flags."""
-    flags = _cpuinfo().get("flags")
-    return isa_from_flags(flags.split()) if flags else None
+    flags = cpu_flags()
+    return isa_from_flags(flags) if flags else None
 
 
 def cpu_model() -> str | None:
