@@ -172,3 +172,26 @@ def test_missing_shard_other_version_and_full_folder_refused(dataset, packed, tm
         unpack(packed[0], dataset)  # never over a dataset
     with pytest.raises(SimgraspError, match="not a simgrasp dataset"):
         pack(tmp_path / "nothing", tmp_path / "pk2")
+
+
+@pytest.mark.sim
+@pytest.mark.slow
+def test_a_partial_pack_resumes_on_a_new_machine_to_the_whole_dataset(dataset, tmp_path):
+    """A pack of a dataset still being generated holds the log of its packed scenes only: a scene finished
+    after its shard's turn but not packed must be generated again after unpacking, not skipped as done."""
+    partial = tmp_path / "ds"
+    shutil.copytree(dataset, partial)
+    man = json.loads((partial / MANIFEST_NAME).read_text())
+    (partial / MANIFEST_NAME).write_text(json.dumps({**man, "status": "running"}))
+    for p in partial.glob("*/000002_*"):  # shard 1 not packed (as when its other scenes are unfinished)
+        p.unlink()
+    pk = tmp_path / "pk"
+    assert not pack(partial, pk, shard_scenes=SHARD).complete
+    back = tmp_path / "back"
+    unpack(pk, back)  # the lost machine's successor
+    logged = [json.loads(x)["index"] for x in (back / "scenes.jsonl").read_text().splitlines()]
+    assert sorted(logged) == [0, 1]
+    argv = ["dataset", "generate", "--out", str(back), "--scenes", str(N), "--seed", str(SEED)]
+    assert main([*argv, "--workers", "1", "--candidates", "4", "--no-progress"]) == 0
+    want = {k: v for k, v in _hashes(dataset).items() if "/" in k}  # every scene's files
+    assert {k: v for k, v in _hashes(back).items() if "/" in k} == want

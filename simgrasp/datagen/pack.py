@@ -274,6 +274,30 @@ def _scenes(data: Path) -> dict[int, list[Path]]:
     return found
 
 
+def _meta_file(path: Path, packed: set[int], whole: bool) -> bytes:
+    """A top-level file as the pack stores it: the log keeps only the lines of packed scenes.
+
+    A scene finished while its shard still waited for the others is in the log but not in the pack; a
+    dataset unpacked from such a pack must generate it again on resuming, not skip it as done.  The log
+    of a finished dataset packed whole (``whole``) is stored as it is, byte for byte, failed scenes' lines
+    included.
+    """
+    data = path.read_bytes()
+    if path.name != LOG_NAME or whole:
+        return data
+    keep = [line for line in data.splitlines(keepends=True) if line.strip() and _logged(line) in packed]
+    return b"".join(keep)
+
+
+def _logged(line: bytes) -> int | None:
+    """The scene index of a log line (None for a line that is not a scene's record)."""
+    try:
+        rec = json.loads(line)
+    except ValueError:
+        return None
+    return rec.get("index") if isinstance(rec, dict) and isinstance(rec.get("index"), int) else None
+
+
 def _shard_name(k: int) -> str:
     return f"shard-{k:05d}.tar.xz"
 
@@ -342,7 +366,14 @@ def pack(
             written += 1
             if progress is not None:
                 progress(f"{name}: {len(have)} scenes, {len(blob) / 2**10:.0f} KiB")
-        meta = _tar({n: (data / n).read_bytes() for n in (MANIFEST_NAME, LOG_NAME) if (data / n).is_file()})
+        packed = {i for s in shards.values() for i in s["scenes"]}
+        meta = _tar(
+            {
+                n: _meta_file(data / n, packed, complete and len(shards) == n_shards)
+                for n in (MANIFEST_NAME, LOG_NAME)
+                if (data / n).is_file()
+            }
+        )
         _write_atomic(out / META, meta)
         done = complete and len(shards) == n_shards
         _write_pack_manifest(pm_path, head, shards, n_shards, done, {"bytes": len(meta), "sha256": _sha256(meta)})
