@@ -326,6 +326,16 @@ class Film:
         self._side = self._inset = None
 
 
+def _new_film(
+    trial_id: str, outputs: list[Path], stride: int, sink_stride: dict | None, playback_fps: float | None
+) -> Film:
+    """The film of :func:`film` and :func:`film_recorded`: one sink per output file."""
+    # A film keeping one frame in ``stride`` plays at FPS / stride: real time, whatever the stride.
+    fps = playback_fps or FPS / max(1, stride)
+    sinks = [Sink(p, fps, (sink_stride or {}).get(Path(p).suffix.lower(), 1)) for p in outputs]
+    return Film(sinks, trial_id, stride)
+
+
 def film(
     run_dir: Path,
     trial_id: str,
@@ -342,10 +352,7 @@ def film(
     frame in N in that file (GIFs at 15 fps: half the size).
     """
 
-    # A film keeping one frame in ``stride`` plays at FPS / stride: real time, whatever the stride.
-    fps = playback_fps or FPS / max(1, stride)
-    sinks = [Sink(p, fps, (sink_stride or {}).get(Path(p).suffix.lower(), 1)) for p in outputs]
-    f = Film(sinks, trial_id, stride)
+    f = _new_film(trial_id, outputs, stride, sink_stride, playback_fps)
     try:
         r = replay(run_dir, trial_id, on_plan=f.on_plan, objects=objects)
     except BaseException:
@@ -396,9 +403,7 @@ def film_recorded(
     if st.qpos.shape[1] != cell.model.nq:
         cell.close()
         return None  # recorded on another model (another version's scene): re-simulate instead
-    fps = playback_fps or FPS / max(1, stride)
-    sinks = [Sink(p, fps, (sink_stride or {}).get(Path(p).suffix.lower(), 1)) for p in outputs]
-    f = Film(sinks, trial_id, stride)
+    f = _new_film(trial_id, outputs, stride, sink_stride, playback_fps)
     d = cell.data
     attempts = attempts_of(rec)
     try:
