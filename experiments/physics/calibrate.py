@@ -7,16 +7,21 @@
 For each deformable of ycb50 and household50 (``material.deformable``): compression tests
 (:mod:`simgrasp.datagen.calibration`) at 4 jaw yaws and 2 heights, the force cap ramped to
 the default grasp force or 1.5 x the card's first-yield force, whichever is larger.  The
-flex's Young's modulus factor starts at 1; each round multiplies it by card k / measured k
-(the median over the tests: the force is linear in E; x10 where no test has an elastic
-window, a flex that gives way under the contact force alone) until the median is within
+flex's Young's modulus factor starts at its last calibration's (1 for a new object); each
+round multiplies it by card k / measured k (the median over the tests: the force is linear
+in E; x10 where no test has an elastic window, a flex that gives way under the contact force
+alone) until the median is within
 :data:`CONVERGED` of the card or :data:`ROUNDS` are spent; then the tests are run once more
 with the final factor, and those are the committed fit.  The only target is the card.
 
-Writes ``assets/objects/flex_calibration.json`` (the factors the flex build reads,
+Each object's flex form (its trilinear grid and pinned nodes) is :data:`FORMS`' where it has
+one, else the default (:data:`simgrasp.objects.flexcal.DEFAULT_FORM`), with the measured
+reason beside it.
+
+Writes ``assets/objects/flex_calibration.json`` (the factors and forms the flex build reads,
 :mod:`simgrasp.objects.flexcal`, with the fit and the card beside each) and
 ``experiments/physics/calibration.md`` (card, measured, ratio, per yaw and height).
-Resumable: an object whose card is the one its entry was measured against is kept
+Resumable: an object whose card and form are the ones its entry was measured with is kept
 (``--all`` measures it again).
 """
 
@@ -51,12 +56,46 @@ BAND = 0.25
 #: A round stops when the median stiffness is this close to the card's.
 CONVERGED = 0.05
 ROUNDS = 6
-#: The factors a calibration may use: beyond them the flex is no longer a material (a 50 kPa foam
+#: The factors a calibration may use: below them the flex is no longer a material (a 50 kPa foam
 #: at 1/100 is 500 Pa, softer than its own weight allows), and a measured stiffness that has not
-#: come to the card by then does not follow E (the pads meet the pinned base): not converged.
-FACTOR_RANGE = (0.01, 100.0)
+#: come to the card by then does not follow E (the pads meet the pinned base): not converged.  The
+#: top is high because MuJoCo takes a surface flex's skin radius as its elements' thickness: a thin
+#: cup's skin of half its wall (simgrasp/objects/mjcf.py, flex_radius) makes the flex 3-6x softer
+#: than the 2 mm skin (065-j at factor 15.6: 3.35 kN/m at 2 mm, 0.62 kN/m at 0.88 mm; docs/facts.md).
+FACTOR_RANGE = (0.01, 1000.0)
 #: The force cap's top: at least the default grasp force, and past the card's first yield.
 YIELD_MARGIN = 1.5
+
+
+#: Flex forms other than the default, each with the measured reason (experiments/physics/calibration.md;
+#: the default form's ratios and each form's are in docs/physics.md).  Tall bodies keep the pinned base;
+#: a low foam block squeezed near its pinned base meets a stiffer body than near its top, which no one
+#: factor undoes, while the real block rests on the table, free to spread at its base.
+FORMS: dict[str, tuple[flexcal.FlexForm, str]] = {
+    "061_foam_brick": (
+        flexcal.FlexForm((2, 2, 2), "base_ends"),
+        "51 mm foam block: with its base pinned the pads met 0.4-0.7x the card 17.5 mm below the top and "
+        "1.3-3.3x at 32.5 mm; pinned only at the base's ends along its 77 mm side, 0.37-0.46x at factor 1.14 "
+        "at every yaw and height (one factor brings that into the band)",
+    ),
+    "sponge": (
+        flexcal.FlexForm((2, 2, 2), "base_ends"),
+        "30 mm sponge: with its base pinned 0.25x the card 8.5 mm below the top and 1.8-2.1x at 16 mm "
+        "(finer grids, 1 x 1 x 6 cells, kept 0.23x and 1.0x); pinned only at the base's ends along its 110 mm "
+        "side, 0.082-0.096x at factor 0.15 at both heights",
+    ),
+    "chips_can": (
+        flexcal.FlexForm((1, 1, 8), "base"),
+        "253 mm tube: two cells of 127 mm put the pads 17.5 mm below the top by the free top nodes (0.66x) "
+        "and at 32.5 mm nearer the mid nodes (1.33x); eight cells of 32 mm, 0.46-0.48x at both heights "
+        "at factor 3.8",
+    ),
+}
+
+
+def form_of(name: str) -> flexcal.FlexForm:
+    """The flex form the calibration gives an object (:data:`FORMS`, else the default)."""
+    return FORMS[name][0] if name in FORMS else flexcal.DEFAULT_FORM
 
 
 def deformables() -> list[tuple[str, object]]:
@@ -70,6 +109,7 @@ def deformables() -> list[tuple[str, object]]:
 def _with_factor(obj, factor: float):
     o = copy.deepcopy(obj)
     o.meta[flexcal.OVERRIDE] = float(factor)
+    o.meta[flexcal.OVERRIDE_FORM] = form_of(obj.name).to_dict()
     return o
 
 
@@ -78,12 +118,14 @@ def _median_k(tests) -> float | None:
     return float(np.median(ks)) if ks else None
 
 
-def calibrate(obj, progress) -> dict:
+def calibrate(obj, progress, start: float = 1.0) -> dict:
+    """Measure ``obj``'s factor (module doc), from ``start`` (the factor of its last calibration, where it has one:
+    the measurement converges to the same factor from any start, in fewer rounds from a near one)."""
     hand = default_hand()
     card_k = float(obj.material.stiffness)
     f_y = cal.card_yield_force(obj)
     top = max(hand.default_force, YIELD_MARGIN * f_y) if f_y is not None else hand.default_force
-    factor, rounds = 1.0, []
+    factor, rounds = float(start), []
     for r in range(ROUNDS):
         t0 = time.time()
         k = _median_k(cal.measure(_with_factor(obj, factor), top, hand.max_width))
@@ -109,8 +151,10 @@ def calibrate(obj, progress) -> dict:
         at = np.flatnonzero(f >= hand.default_force)
         s["compression_at_default_force"] = round(float(x[at[0]]), 6) if len(at) else None
         rows.append(s)
+    form = form_of(obj.name)
     return {
         "young_factor": round(factor, 6),
+        **({} if form == flexcal.DEFAULT_FORM else {"flex_form": form.to_dict(), "form_reason": FORMS[obj.name][1]}),
         "card_stiffness": card_k,
         "card_yield_strain": obj.material.yield_strain,
         "card_yield_force": None if f_y is None else round(f_y, 3),
@@ -160,7 +204,10 @@ def report(doc: dict) -> str:
                 f"{'' if c40 is None else f'{c40 * 1e3:.1f}'} |"
             )
     lines += ["", "Summary (worst ratio over the yaws and heights):", ""]
-    lines += ["| object | k ratio, min - max | F_y ratio, min - max | in band |", "|---|---|---|---|"]
+    lines += [
+        "| object | flex: cells, pinned nodes | k ratio, min - max | F_y ratio, min - max | in band |",
+        "|---|---|---|---|---|",
+    ]
     for name, e in doc["objects"].items():
         kr = [t["stiffness"] / e["card_stiffness"] for t in e["tests"] if t["stiffness"] is not None] or [float("nan")]
         fr = (
@@ -169,8 +216,9 @@ def report(doc: dict) -> str:
             else []
         )
         ok = in_band(e)
+        form = flexcal.FlexForm.from_dict(e.get("flex_form", flexcal.DEFAULT_FORM.to_dict()))
         lines.append(
-            f"| {name} | {min(kr):.2f} - {max(kr):.2f} | "
+            f"| {name} | {' x '.join(map(str, form.cells))}, {form.pins.replace('_', ' ')} | {min(kr):.2f} - {max(kr):.2f} | "
             + (
                 f"{min(fr):.2f} - {max(fr):.2f}"
                 if fr
@@ -178,6 +226,10 @@ def report(doc: dict) -> str:
             )
             + f" | {'yes' if ok else 'NO'} |"
         )
+    reasons = [(n, e["form_reason"]) for n, e in doc["objects"].items() if "form_reason" in e]
+    if reasons:
+        lines += ["", "Flex forms other than the default (1 x 1 x 2 cells, the base pinned), and why:", ""]
+        lines += [f"- {n}: {r}." for n, r in reasons]
     return "\n".join(lines) + "\n"
 
 
@@ -213,11 +265,15 @@ def main(argv: list[str] | None = None) -> int:
             if args.only is not None and obj.name not in args.only:
                 continue
             e = doc["objects"].get(obj.name)
-            if not args.all and args.only is None and e is not None and e["card_stiffness"] == obj.material.stiffness:
+            same_form = (
+                e is not None and e.get("flex_form", flexcal.DEFAULT_FORM.to_dict()) == form_of(obj.name).to_dict()
+            )
+            if not args.all and args.only is None and same_form and e["card_stiffness"] == obj.material.stiffness:
                 continue
             print(f"{obj.name} ({set_name})", flush=True)
             t0 = time.time()
-            entry = {"set": set_name, **calibrate(obj, lambda m: print(m, flush=True))}
+            start = e["young_factor"] if e is not None else 1.0
+            entry = {"set": set_name, **calibrate(obj, lambda m: print(m, flush=True), start)}
             entry["seconds"] = round(time.time() - t0, 1)
             doc["objects"][obj.name] = entry
             doc["date"] = datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")

@@ -53,17 +53,12 @@ TABLE_CLEARANCE = 0.003
 N_YAWS = 4
 #: Clearance (m) per finger the open hand needs around the object at a yaw.
 CLEARANCE = 0.002
-#: Deformables the lumped flex cannot bring into the +-25 % band at every yaw and height, with the
-#: measured reason (experiments/physics/calibration.md); tests/test_calibration.py checks that exactly
-#: these are out of the band, so that one drifting out, or one brought in, is seen.
-OUT_OF_BAND: dict[str, str] = {
-    "061_foam_brick": "pinned base: 0.4-0.7x the card with the pads 17.5 mm below the top, 1.3-3.3x at "
-    "32.5 mm (18.5 mm above the pinned base layer of a 2 x 2 x 3 grid); one factor cannot serve both",
-    "sponge": "pinned base: 0.25x the card with the pads 8.5 mm below the top of the 30 mm sponge, 1.8-2.1x "
-    "at 16 mm, next to the pinned base layer",
-    "chips_can": "the 253 mm tube's grid has two cells of 127 mm: with the pads 17.5 mm below the top (by the "
-    "free top nodes) 0.66x the card, at 32.5 mm 1.33x; yield at 0.70x and 1.03x",
-}
+#: Deformables the flex cannot bring into the +-25 % band at every yaw and height, with the measured
+#: reason (experiments/physics/calibration.md); tests/test_calibration.py checks that exactly these
+#: are out of the band, so that one drifting out, or one brought in, is seen.  None since the foam
+#: brick, the household sponge and the chips tube got flex forms of their own (FORMS in
+#: experiments/physics/calibrate.py): with the base pinned they were 0.38-3.26x, 0.25-2.06x and 0.66-1.33x.
+OUT_OF_BAND: dict[str, str] = {}
 #: The elastic window of the fit: compressions up to this fraction of the width (the thin-ring
 #: formulas are small-deflection ones) and forces from this fraction of the window's largest.
 MAX_COMPRESSION, MIN_FORCE_SHARE = 0.3, 0.1

@@ -1,6 +1,7 @@
 """Build household50 once and write it to ``assets/objects/household50/``.
 
     nice -n 10 python -m simgrasp.objects.build_household [--only NAME ...]
+    python -m simgrasp.objects.build_household --cards   # the material cards again, on the stored shapes
 
 Decomposes the concave objects with CoACD (a few seconds each) and writes
 every object in the :mod:`simgrasp.objects.store` format.  Run it again only
@@ -32,8 +33,23 @@ def _decompose(mesh, max_convex_hull: int = MAX_HULLS):
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--only", nargs="*", help="rebuild only these objects")
+    ap.add_argument(
+        "--cards",
+        action="store_true",
+        help="rewrite only the stored objects' material cards from the definitions (no decomposition)",
+    )
     args = ap.parse_args(argv)
     out = household.asset_dir()
+    if args.cards:
+        by_name = {d.name: d for d in household.DEFS}
+        for obj in store.load_folder(out):
+            if args.only and obj.name not in args.only:
+                continue
+            if obj.material != by_name[obj.name].material:
+                obj.material = by_name[obj.name].material
+                store.save_object(obj, out)
+                print(f"{obj.name:16s} card rewritten", flush=True)
+        return 0
     for d in household.DEFS:
         if args.only and d.name not in args.only:
             continue

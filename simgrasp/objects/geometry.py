@@ -261,20 +261,56 @@ def pad_surface(obj: ObjectSpec) -> np.ndarray:
     return np.asarray(obj.visual_vertices, float) if obj.visual_vertices is not None else object_vertices(obj)
 
 
+def pad_mesh(obj: ObjectSpec) -> tuple[np.ndarray, np.ndarray]:
+    """The surface the pads meet as (vertices (N, 3), triangles (M, 3)): the visual mesh, else the parts' hull."""
+    if obj.visual_vertices is not None and obj.visual_faces is not None:
+        return np.asarray(obj.visual_vertices, float), np.asarray(obj.visual_faces, int)
+    from scipy.spatial import ConvexHull  # lazy: module doc
+
+    from simgrasp.objects.mjcf import object_vertices  # lazy: module doc
+
+    v = object_vertices(obj)
+    return v, ConvexHull(v).simplices
+
+
 def squeeze_width(obj: ObjectSpec) -> float:
     """The body's narrowest width (m) under the pads: the pad-high band :data:`SQUEEZE_DEPTH` below the top."""
+    return body_width_under_pads(*pad_mesh(obj))
+
+
+def body_width_under_pads(vertices: np.ndarray, faces: np.ndarray) -> float:
+    """:func:`squeeze_width` of a surface (vertices, triangles): its width in the pads' band below its top."""
     from simgrasp.embodiments import default_hand
     from simgrasp.objects.material import SQUEEZE_DEPTH
 
-    v = pad_surface(obj)
-    return band_width(v, float(v[:, 2].max()) - SQUEEZE_DEPTH, 0.5 * default_hand().pad_height)
+    v = np.asarray(vertices, float)
+    return band_width(v, float(v[:, 2].max()) - SQUEEZE_DEPTH, 0.5 * default_hand().pad_height, faces=faces)
 
 
-def band_width(points: np.ndarray, z: float, half: float) -> float:
-    """Narrowest horizontal width (m) of the points within ``half`` of height ``z`` (all of them if too few)."""
+def band_width(points: np.ndarray, z: float, half: float, faces: np.ndarray | None = None) -> float:
+    """Narrowest horizontal width (m) of the surface within ``half`` of height ``z``.
+
+    The points within the band; where fewer than 3 lie in it (a coarse mesh whose long
+    faces span the band: a procedural cup's wall, a tube's side) and ``faces`` are given,
+    also the points where the triangles' edges cross the band's two planes (the surface's
+    own sections there); all the points where that still gives too few.
+    """
     p = np.asarray(points, float)
     band = p[np.abs(p[:, 2] - z) <= half]
+    if len(band) < 3 and faces is not None:
+        band = np.concatenate([band, plane_crossings(p, faces, z - half), plane_crossings(p, faces, z + half)])
     return narrowest_xy(band if len(band) >= 3 else p)[0]
+
+
+def plane_crossings(vertices: np.ndarray, faces: np.ndarray, z: float) -> np.ndarray:
+    """Points (K, 3) where the edges of triangles ``faces`` cross the horizontal plane at height ``z``."""
+    v, f = np.asarray(vertices, float), np.asarray(faces, int)
+    e = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
+    a, b = v[e[:, 0]], v[e[:, 1]]
+    dz = b[:, 2] - a[:, 2]
+    s = (z - a[:, 2]) / np.where(np.abs(dz) > 1e-12, dz, np.inf)
+    ok = (s > 0.0) & (s < 1.0)
+    return a[ok] + s[ok, None] * (b[ok] - a[ok])
 
 
 def narrowest_xy(points: np.ndarray) -> tuple[float, np.ndarray, float]:

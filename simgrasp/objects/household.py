@@ -27,9 +27,9 @@ penetration).  By that rule, fixed before any trial was run:
 ======================  ==========  ==================================================
 object                  material    why
 ======================  ==========  ==================================================
-paper_cup               deformable  0.35 mm paperboard wall (thin ring, ~260 N/m)
-plastic_cup             deformable  0.25 mm polystyrene wall (thin ring)
-chips_can               deformable  spiral-wound paperboard tube, 1.5 mm wall (~36 kN/m)
+paper_cup               deformable  0.31 mm cup-stock wall (thin ring, ~140 N/m)
+plastic_cup             deformable  0.44 mm polystyrene wall, from its mass (thin ring, ~310 N/m)
+chips_can               deformable  spiral-wound paperboard tube, 1.5 mm wall (~37 kN/m)
 sponge                  deformable  polyurethane foam, E 50 kPa (~2.4 kN/m)
 egg                     brittle     rigid shell that cracks at 35 N (force-based fracture)
 yogurt_cup              rigid       sealed and full: the contents carry the squeeze
@@ -70,6 +70,7 @@ from simgrasp.objects.material import (
     PAPERBOARD,
     POLYSTYRENE,
     RIGID_MATERIAL,
+    SQUEEZE_DEPTH,
     Material,
     thin_ring,
 )
@@ -401,6 +402,52 @@ def _eraser(decompose):
 
 
 # --------------------------------------------------------------------------- materials
+#: Outer (r, z) profiles of the revolved cups (m): base, rim and the 2 mm sim wall back down.
+PAPER_CUP_PROFILE = [(0.0, 0.0), (0.025, 0.0), (0.036, 0.076), (0.034, 0.076), (0.023, 0.003), (0.0, 0.003)]
+PLASTIC_CUP_PROFILE = [(0.0, 0.0), (0.027, 0.0), (0.038, 0.095), (0.036, 0.095), (0.025, 0.003), (0.0, 0.003)]
+#: Cup stock (uncoated cup paperboard): 170-210 g/m^2 at 277-363 um (ISO 534); the middle grade.
+CUPSTOCK_CALIPER = 309e-6
+CUPSTOCK_SOURCE = (
+    "Salon Paper, Cupstock paper technical specifications (2026): 170, 180, 190, 200, 210 g/m^2 at "
+    "277, 288, 309, 340, 363 um (ISO 534); the middle grade, 190 g/m^2 at 0.309 mm"
+)
+#: General-purpose polystyrene: 1.04-1.06 g/cm^3 (Callister & Rethwisch, Materials Science and
+#: Engineering, 9th ed., appendix B: 1.05).
+PS_DENSITY = 1050.0
+#: The YCB chips can (Calli et al. 2015: 75 x 250 mm): its tube, below an 8 mm lid.
+CHIPS_RADIUS, CHIPS_HEIGHT, CHIPS_WALL = 0.0375, 0.245, 1.5e-3
+
+
+def _cup_card(
+    profile, solid, wall: float | None, note: str, mass: float | None = None, density: float | None = None
+) -> Material:
+    """A revolved cup's card from what the pads touch: the body's radius under the pads (its shell, sectioned
+    as :func:`simgrasp.objects.geometry.squeeze_width` sections the stored cup) and a wall from a specification
+    (``wall``) or from ``mass`` over ``density`` and the wall's area, with the arithmetic in the source."""
+    shell = G.revolve_shell(profile)  # the visual mesh _hollow makes of the same profile
+    r_out = 0.5 * G.body_width_under_pads(np.asarray(shell.vertices), np.asarray(shell.faces))
+    (_, _), (r_base, _), (r_rim, height) = profile[:3]
+    how = note
+    if wall is None:
+        if mass is None or density is None:
+            raise ValueError("a cup card needs a wall thickness, or a mass and a density")
+        area = np.pi * (r_base + r_rim) * float(np.hypot(height, r_rim - r_base)) + np.pi * r_base**2
+        wall = mass / (density * area)
+        how = (
+            f"wall t = m / (rho A) = {mass * 1e3:g} g / ({density:g} kg/m^3 x {area * 1e4:.1f} cm^2 of frustum wall "
+            f"and base) = {wall * 1e3:.2f} mm"
+        )
+    radius = r_out - 0.5 * wall  # Roark's R is the wall's mean radius
+    return thin_ring(
+        solid,
+        wall,
+        radius,
+        height,
+        note=f"body outer radius {r_out * 1e3:.2f} mm at {SQUEEZE_DEPTH * 1e3:g} mm below the rim (under the pads); "
+        f"{how}; mean radius R = {radius * 1e3:.2f} mm",
+    )
+
+
 #: Polyurethane kitchen sponge: flexible PU foams of 25-40 kg/m3 have E 20-100 kPa; elastomeric
 #: foams recover fully up to the end of their stress plateau, at ~0.6 strain (densification).
 SPONGE_YOUNG = 50e3
@@ -409,18 +456,22 @@ SPONGE_SOURCE = (
     "E 0.02-0.1 MPa, elastic collapse plateau to densification at ~0.6 strain"
 )
 MATERIALS = {
-    "paper_cup": thin_ring(
-        PAPERBOARD, 0.35e-3, 0.0305, 0.076, note="cup stock 0.3-0.4 mm; mean radius of the 5.0-7.2 cm tapered wall"
+    "paper_cup": _cup_card(
+        PAPER_CUP_PROFILE,
+        PAPERBOARD,
+        CUPSTOCK_CALIPER,
+        f"wall from the specification: {CUPSTOCK_SOURCE} (the set's 12 g over this cup's wall would give 1.0 mm "
+        "of board, no cup stock: its mass is not a paper cup's)",
     ),
-    "plastic_cup": thin_ring(
-        POLYSTYRENE,
-        0.25e-3,
-        0.0325,
-        0.095,
-        note="party-cup wall 0.2-0.3 mm; mean radius of the 5.4-7.6 cm tapered wall",
-    ),
+    "plastic_cup": _cup_card(PLASTIC_CUP_PROFILE, POLYSTYRENE, None, "", mass=0.010, density=PS_DENSITY),
     "chips_can": thin_ring(
-        PAPERBOARD, 1.5e-3, 0.0375, 0.253, note="spiral-wound composite can wall, 1-2 mm (1.5 mm assumed)"
+        PAPERBOARD,
+        CHIPS_WALL,
+        CHIPS_RADIUS - 0.5 * CHIPS_WALL,
+        CHIPS_HEIGHT,
+        note=f"spiral-wound composite can wall, 1-2 mm ({CHIPS_WALL * 1e3:g} mm assumed: no specification found); "
+        f"body outer radius {CHIPS_RADIUS * 1e3:g} mm under the pads (the tube, below its lid), "
+        f"mean radius R = {CHIPS_RADIUS * 1e3:g} - {CHIPS_WALL * 1e3:g} / 2 mm; load band the tube's {CHIPS_HEIGHT * 1e3:g} mm",
     ),
     # squeezed across its 70 mm width: k = E (110 mm x 30 mm) / 70 mm
     "sponge": Material(
@@ -510,7 +561,7 @@ _GEOMETRY: tuple[HouseholdDef, ...] = (
         0.205,
         0.5,
         _c("e63946"),
-        _prims(_cyl(0.0375, 0.245), _cyl(0.0378, 0.008, z0=0.245, rgba=_c("f1faee"))),
+        _prims(_cyl(CHIPS_RADIUS, CHIPS_HEIGHT), _cyl(0.0378, 0.008, z0=CHIPS_HEIGHT, rgba=_c("f1faee"))),
         "YCB 001 chips can",
     ),
     # --- bottles and jars
@@ -647,7 +698,7 @@ _GEOMETRY: tuple[HouseholdDef, ...] = (
         0.012,
         0.6,
         _c("f1e3d3"),
-        _hollow([(0.0, 0.0), (0.025, 0.0), (0.036, 0.076), (0.034, 0.076), (0.023, 0.003), (0.0, 0.003)]),
+        _hollow(PAPER_CUP_PROFILE),
         "6 oz paper cup, 7.2 cm rim (sim wall 2 mm; real 0.4 mm)",
     ),
     HouseholdDef(
@@ -656,7 +707,7 @@ _GEOMETRY: tuple[HouseholdDef, ...] = (
         0.010,
         0.5,
         _c("d90429"),
-        _hollow([(0.0, 0.0), (0.027, 0.0), (0.038, 0.095), (0.036, 0.095), (0.025, 0.003), (0.0, 0.003)]),
+        _hollow(PLASTIC_CUP_PROFILE),
         "9 oz clear plastic cup, 7.6 cm rim: fragile and at the width limit",
     ),
     HouseholdDef(

@@ -21,11 +21,12 @@ Names inside the model, for a body called ``name``: body ``name``, joint
 A *deformable* object (``ObjectSpec.material.deformable``) is a free body that
 carries a MuJoCo flex (``flexcomp`` with ``dof="trilinear"``) instead of rigid
 collision geoms: the flex surface (the visual mesh, or the hull of the parts)
-collides and renders, and its shape follows a 2 x 2 x 3 grid of control nodes
-at the nodes of a 2 x 2 x 3 grid spanning the object's bounding box
-(:data:`FLEX_CELLS`).  The 4 nodes of the base are pinned to the body, whose
-free joint carries the rigid motion; the 8 others (24 dofs) deform it, in
-any direction, so a squeeze at any yaw compresses it.  The flex's Young's modulus is the one that gives the
+collides and renders, and its shape follows a grid of control nodes spanning
+the object's bounding box (its :class:`~simgrasp.objects.flexcal.FlexForm`: by
+default 2 x 2 x 3 nodes, :data:`~simgrasp.objects.flexcal.DEFAULT_FORM`).  Nodes of
+the base are pinned to the body (the 4 of the default form), whose free joint
+carries the rigid motion; the others (24 dofs by default) deform it, in any
+direction, so a squeeze at any yaw compresses it.  The flex's Young's modulus is the one that gives the
 material's lumped squeeze stiffness ``k`` across the object's narrowest
 horizontal width W, ``E = k W / (D H)`` for a block W x D x H, and its
 damping gives the squeeze mode the material's damping ratio.  Names: flex
@@ -45,7 +46,7 @@ import mujoco
 import numpy as np
 
 from simgrasp import ASSETS
-from simgrasp.objects.flexcal import young_factor
+from simgrasp.objects.flexcal import flex_form, young_factor
 from simgrasp.objects.spec import ObjectSpec, Part, part_vertices
 
 #: Geom groups, MuJoCo Menagerie convention: 2 = visual, 3 = collision (hidden when a visual exists).
@@ -109,13 +110,12 @@ def object_vertices(obj: ObjectSpec) -> np.ndarray:
     return np.concatenate([part_vertices(p) for p in obj.parts])
 
 
-#: Trilinear cells of a deformable's flex (x, y, z): one across, two up, so the mid-height
-#: nodes deform as freely as the top while the base nodes are pinned to the body (MuJoCo
-#: requires a flex inside a moving body to be pinned to it).
-FLEX_CELLS = (1, 1, 2)
 #: Radius of the flex surface (m): the contact skin of its triangles.  The surface is moved
-#: inwards by it (:func:`flex_surface`), so the skin is where the object's surface is.
+#: inwards by it (:func:`flex_surface`), so the skin is where the object's surface is.  A thin
+#: wall (a cup's) gets half its thickness instead (:func:`flex_radius`).
 FLEX_RADIUS = 0.002
+#: Normals this opposed (cosine) mark the other face of a wall (:func:`flex_radius`).
+WALL_OPPOSED = -0.7
 #: Vertex spacing of a flex surface (m), under the 17 mm finger pad: a pad always meets vertices
 #: (MuJoCo finds flex contacts near the flex's vertices: a pad between sparse vertices passes
 #: through the surface).  A visual mesh (cups) is refined until no edge is longer than
@@ -130,8 +130,6 @@ FLEX_SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
 #: Poisson's ratio of the lumped flex block: cups and foams ovalise when squeezed, as a
 #: block with nu = 0.3 bulges; the exact value barely changes the squeeze stiffness.
 FLEX_POISSON = 0.3
-#: Share of a deformable's mass carried by its body: the 4 base nodes pinned to it, of the 12.
-FLEX_BODY_MASS_SHARE = 1.0 / 3.0
 
 
 def physics_spec() -> mujoco.MjSpec:
@@ -267,10 +265,36 @@ def flex_surface(obj: ObjectSpec) -> tuple[np.ndarray, np.ndarray]:
     return _skin(*_visual_flex_surface(obj))
 
 
-def _skin(v: np.ndarray, f: np.ndarray, n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """A visual flex surface moved inwards by the skin radius along its vertex normals."""
+def _skin(v: np.ndarray, f: np.ndarray, n: np.ndarray, radius: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """A visual flex surface moved inwards by its skin radius (:func:`flex_radius` unless given) along its normals."""
     # without this the skin would make the object 2 radii wider than the nodes that carry its strain
-    return v - FLEX_RADIUS * n, f
+    return v - (flex_radius(v, n) if radius is None else radius) * n, f
+
+
+def flex_radius(vertices: np.ndarray, normals: np.ndarray) -> float:
+    """The skin radius (m) of a flex surface: :data:`FLEX_RADIUS`, or half the median wall of a thin shell.
+
+    Each face is moved inwards by the radius so that its skin lies on the surface; both faces
+    of a wall thinner than two radii would cross (a scanned cup's 1.4-1.8 mm wall, moved 2 mm
+    each way, puts its inner face's skin 2 mm outside the outer one).  The wall at a vertex is
+    the depth, along its inward normal, of the nearest vertex within 3 radii whose normal is
+    opposed (the other face); where most vertices have one (a shell, not a solid), the radius
+    is half the median wall, so the two faces meet in the wall's middle.
+    """
+    from scipy.spatial import cKDTree  # lazy: module doc
+
+    v, n = np.asarray(vertices, float), np.asarray(normals, float)
+    walls = []
+    for i, near in enumerate(cKDTree(v).query_ball_point(v, r=3.0 * FLEX_RADIUS)):
+        j = np.asarray(near, int)
+        j = j[n[j] @ n[i] < WALL_OPPOSED]
+        depth = (v[i] - v[j]) @ n[i]
+        depth = depth[depth > 0.0]
+        if len(depth):
+            walls.append(float(depth.min()))
+    if len(walls) < 0.5 * len(v):
+        return FLEX_RADIUS
+    return min(FLEX_RADIUS, 0.5 * float(np.median(walls)))
 
 
 def _visual_flex_surface(obj: ObjectSpec) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -350,9 +374,19 @@ def flex_texcoords(
     return uv, np.arange(3 * len(faces)).reshape(-1, 3)
 
 
-def flex_pins(nx: int, ny: int, nz: int) -> list[int]:
-    """Indices of the flex nodes pinned to the object's body: the base layer (k = 0)."""
-    return [(i * ny + j) * nz for i in range(nx) for j in range(ny)]
+def flex_pins(nx: int, ny: int, nz: int, layout: str = "base", long_axis: int = 0) -> list[int]:
+    """Indices of the flex nodes pinned to the object's body (:data:`simgrasp.objects.flexcal.PIN_LAYOUTS`).
+
+    "base": the base layer (k = 0).  "base_ends": the base layer's first and last rows along
+    ``long_axis`` (0: x, 1: y), the rows a squeeze across the narrow side does not reach.
+    """
+    idx = [(i, j) for i in range(nx) for j in range(ny)]
+    if layout == "base_ends":
+        n = (nx, ny)[long_axis]
+        idx = [(i, j) for i, j in idx if (i, j)[long_axis] in (0, n - 1)]
+    elif layout != "base":
+        raise ValueError(f"unknown flex pin layout {layout!r}")
+    return [(i * ny + j) * nz for i, j in idx]
 
 
 def flex_block(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -375,20 +409,24 @@ def flex_young(obj: ObjectSpec, size: np.ndarray) -> float:
 def _add_deformable(spec: mujoco.MjSpec, obj: ObjectSpec, name: str, pos, quat) -> None:
     mat = obj.material
     raw = _visual_flex_surface(obj) if obj.visual_vertices is not None and obj.visual_faces is not None else None
-    verts, faces = flex_surface(obj) if raw is None else _skin(*raw)  # the visual surface is refined once
+    radius = FLEX_RADIUS if raw is None else flex_radius(raw[0], raw[2])
+    verts, faces = flex_surface(obj) if raw is None else _skin(*raw, radius)  # the visual surface is refined once
     lo, size = flex_block(verts)
     young = flex_young(obj, size)
     k = float(cast(float, mat.stiffness))  # deformable: set (Material checks it)
+    form = flex_form(obj)
+    nx, ny, nz = (c + 1 for c in form.cells)
+    pins = flex_pins(nx, ny, nz, form.pins, long_axis=int(size[1] > size[0]))
+    # the body carries the pinned nodes' share of the mass (4 of 12 for the default form)
+    body_share = len(pins) / (nx * ny * nz)
     # Damping of MuJoCo's flex elasticity is stiffness-proportional (seconds): c / k = 2 zeta / omega
     # for the squeeze mode, whose mass is the nodes' mass.
-    m_nodes = obj.mass * (1.0 - FLEX_BODY_MASS_SHARE)
+    m_nodes = obj.mass * (1.0 - body_share)
     damping = 2.0 * mat.damping_ratio / np.sqrt(k / m_nodes)
-    nx, ny, nz = (c + 1 for c in FLEX_CELLS)
-    pins = flex_pins(nx, ny, nz)
     rgba = " ".join(f"{v:g}" for v in obj.rgba)
     pts = " ".join(f"{v:.6f}" for v in verts.ravel())
     els = " ".join(str(int(v)) for v in faces.ravel())
-    body_mass = obj.mass * FLEX_BODY_MASS_SHARE
+    body_mass = obj.mass * body_share
     # a hull (boxes, tubes) is rendered with flat facets; a visual mesh (cups) smooth
     flat = "false" if obj.visual_vertices is not None else "true"
     # the pinned base as a slab a fifth of the object's height (its inertia must be a valid solid's)
@@ -400,8 +438,8 @@ def _add_deformable(spec: mujoco.MjSpec, obj: ObjectSpec, name: str, pos, quat) 
   <inertial pos="{com[0]:.6f} {com[1]:.6f} {com[2]:.6f}" mass="{body_mass:.6g}"
             diaginertia="{ixx:.6g} {iyy:.6g} {izz:.6g}"/>
   <flexcomp name="flex" type="direct" dim="2" dof="trilinear"
-            cellcount="{" ".join(map(str, FLEX_CELLS))}" point="{pts}" element="{els}"
-            mass="{m_nodes:.6g}" radius="{FLEX_RADIUS}" rgba="{rgba}" flatskin="{flat}">
+            cellcount="{" ".join(map(str, form.cells))}" point="{pts}" element="{els}"
+            mass="{m_nodes:.6g}" radius="{radius:.6g}" rgba="{rgba}" flatskin="{flat}">
     <elasticity young="{young:.6g}" poisson="{FLEX_POISSON}" damping="{damping:.6g}" elastic2d="none"/>
     <contact selfcollide="none" condim="{CONDIM}" priority="{PRIORITY}"
              friction="{obj.friction} {TORSIONAL_FRICTION} {ROLLING_FRICTION}"
