@@ -287,9 +287,17 @@ def _physics(cfg: dict) -> str:
         out += ", **old: grasps 20 mm deep**"
     if cfg["run"].get("check_fingers") and "clearance" not in cfg["run"]:
         out += ", **old: fingers checked, not the housing**"
-    if (cfg.get("identity") or {}).get("physics", 1) < PHYSICS_VERSION:
-        out += ", **old physics: uncalibrated flex, lowest-point success**"
+    version = (cfg.get("identity") or {}).get("physics", 1)
+    if version < PHYSICS_VERSION:
+        out += f", **old physics: {OLD_PHYSICS.get(version, f'version {version}')}**"
     return out
+
+
+#: What each grasp physics before today's lacked (simgrasp/cell/rules.py, PHYSICS_VERSION).
+OLD_PHYSICS = {
+    1: "uncalibrated flex, lowest-point success",
+    2: "foam brick, sponge and chips tube out of their cards' band, cups' skin 2 mm proud",
+}
 
 
 @functools.cache

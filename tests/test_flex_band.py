@@ -222,3 +222,17 @@ def test_the_pads_meet_the_card_at_both_heights_on_an_object_once_out_of_the_ban
         assert t.stiffness == pytest.approx(obj.material.stiffness, rel=CALIBRATE.BAND), (depth, t.stiffness)
         if f_y is not None:
             assert t.yield_force == pytest.approx(f_y, rel=CALIBRATE.BAND), (depth, t.yield_force)
+
+
+# --------------------------------------------------------------------------- outcomes
+def test_a_run_made_before_these_flex_changes_is_marked_and_not_resumed_into(experiment):
+    """Every committed run holds some of these objects: their outcomes change, while the ycb50 cups' specifications
+    (and so a run's objects digest) do not, so the physics version tells the runs apart."""
+    from simgrasp.bench import identity
+    from simgrasp.cell import rules
+
+    rr = experiment("readme_results")
+    before = {"run": {"grasp_force": 40.0, "grasp_depth": 0.03}, "identity": {"physics": 2}}
+    assert "old physics" in rr._physics(before) and "chips tube" in rr._physics(before)
+    now = {"physics": rules.PHYSICS_VERSION}
+    assert identity.changes({"physics": 2}, now) == [f"grasp physics version 2 -> {rules.PHYSICS_VERSION}"]

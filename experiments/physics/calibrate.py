@@ -12,7 +12,7 @@ round multiplies it by card k / measured k (the median over the tests: the force
 in E; x10 where no test has an elastic window, a flex that gives way under the contact force
 alone) until the median is within
 :data:`CONVERGED` of the card or :data:`ROUNDS` are spent; then the tests are run once more
-with the final factor, and those are the committed fit.  The only target is the card.
+with the final factor (unless the last round was at it), and those are the committed fit.  The only target is the card.
 
 Each object's flex form (its trilinear grid and pinned nodes) is :data:`FORMS`' where it has
 one, else the default (:data:`simgrasp.objects.flexcal.DEFAULT_FORM`), with the measured
@@ -126,9 +126,11 @@ def calibrate(obj, progress, start: float = 1.0) -> dict:
     f_y = cal.card_yield_force(obj)
     top = max(hand.default_force, YIELD_MARGIN * f_y) if f_y is not None else hand.default_force
     factor, rounds = float(start), []
+    last: tuple[float, list] | None = None  # the factor of the last round and its tests
     for r in range(ROUNDS):
         t0 = time.time()
-        k = _median_k(cal.measure(_with_factor(obj, factor), top, hand.max_width))
+        last = (factor, cal.measure(_with_factor(obj, factor), top, hand.max_width))
+        k = _median_k(last[1])
         rounds.append({"young_factor": round(factor, 5), "median_stiffness": None if k is None else round(k, 2)})
         progress(f"  round {r}: factor {factor:.4g}, median k {k} N/m (card {card_k:g}), {time.time() - t0:.1f} s")
         if k is None:  # no elastic window: the flex gave way past 30 % of its width under the contact force
@@ -143,7 +145,12 @@ def calibrate(obj, progress, start: float = 1.0) -> dict:
             progress(f"  stopped: the next factor {nxt:.3g} leaves {FACTOR_RANGE}; the stiffness does not follow E")
             break
         factor = nxt
-    tests = cal.measure(_with_factor(obj, factor), top, hand.max_width)
+    # the committed fit: the tests at the final factor (the last round's, when it ended on that factor)
+    tests = (
+        last[1]
+        if last is not None and last[0] == factor
+        else cal.measure(_with_factor(obj, factor), top, hand.max_width)
+    )
     rows = []
     for t in tests:
         s = t.summary()

@@ -30,7 +30,11 @@ from simgrasp.objects.material import Material
 #: success by the lowest point, the cell and the dataset verifier executing grasps separately).
 #: 2: flex calibrated against each card (simgrasp/objects/flexcal.py), damage from ovalisation or a
 #: yielding pinch, success by the centre of mass between both fingers, one executor for both carriers.
-PHYSICS_VERSION = 2
+#: 3: the foam brick, the household sponge and the chips tube on flex forms of their own (in the
+#: +-25 % band), the household cups' cards at the pads' height, a thin wall's flex skin on its scan
+#: (skin radius half the wall), every deformable recalibrated: the flex changed for objects whose
+#: specifications (and so a run's objects digest) did not.
+PHYSICS_VERSION = 3
 
 #: The target's centre of mass must end at least this much (m) above where it lay before the grasp.
 SUCCESS_RISE = 0.10
