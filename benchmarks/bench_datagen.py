@@ -14,6 +14,14 @@ benchmark's arm cell and reports the agreement.
     python benchmarks/bench_datagen.py --scenes 20 --workers 1 --check-physics 40 --check-cell 40
     python benchmarks/bench_datagen.py --json out.json
     nice python benchmarks/bench_datagen.py --scenes 10 --workers 1 --objects both --project 2000   # issue 14
+
+``--before REF`` (issue 32) measures the trial loop instead: scenes ``--indices`` of the real dataset's
+config (``--objects``, seed ``--seed``) are generated one per fresh process, alternately with the code of
+git ``REF`` and with this checkout (and with ``--drop-stop S`` on, if given); it reports CPU seconds per
+scene and per verified candidate of each, and whether every written byte (timings aside) is the same:
+
+    nice -n 10 python benchmarks/bench_datagen.py --before 404a4ed --objects both2 --seed 0 \
+        --indices 0,6,9,12 --drop-stop 0.1 --md benchmarks/bench_datagen.md
 """
 
 from __future__ import annotations
@@ -197,6 +205,132 @@ def check_cell(out: Path, k: int) -> dict:
     }
 
 
+_SCENE = """
+import json, sys
+from dataclasses import replace
+from pathlib import Path
+from simgrasp.datagen.generate import GenerateConfig, run_scene
+cfg = GenerateConfig(seed=int(sys.argv[2]), objects=sys.argv[3])
+if sys.argv[5] != "off":
+    cfg = replace(cfg, verify=replace(cfg.verify, drop_stop_time=float(sys.argv[5])))
+print(json.dumps(run_scene(cfg, int(sys.argv[4]), Path(sys.argv[1]))))
+"""
+
+
+def _scene_files(root: Path) -> dict[str, bytes]:
+    return {p.relative_to(root).as_posix(): p.read_bytes() for p in sorted(root.rglob("*")) if p.is_file()}
+
+
+def compare_loops(ref: str, indices: list[int], seed: int, objects: str, drop_stop: float | None) -> dict:
+    """Scenes ``indices`` with git ``ref``'s code and with this checkout's (and with the drop stop):
+    CPU s per scene (the scene record's ``cpu_time``, the generator's own clock) and byte equality."""
+    tmp = Path(tempfile.mkdtemp(prefix="bench_loop_"))
+    code = tmp / "before"
+    code.mkdir()
+    archive = subprocess.run(["git", "-C", str(ROOT), "archive", ref], capture_output=True, check=True).stdout
+    subprocess.run(["tar", "-x", "-C", str(code)], input=archive, check=True)
+    variants = {"before": (code, "off"), "after": (ROOT, "off")}
+    if drop_stop is not None:
+        variants["after+drop_stop"] = (ROOT, str(drop_stop))
+    rows = []
+    for i in indices:
+        row: dict = {"index": i}
+        for name, (root, ds) in variants.items():  # one fresh process each, alternately: the same load
+            out = tmp / name
+            env = dict(os.environ, PYTHONPATH=str(root), MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"))
+            proc = subprocess.run(
+                [sys.executable, "-c", _SCENE, str(out), str(seed), objects, str(i), ds],
+                env=env,
+                cwd=str(root),
+                capture_output=True,
+                text=True,
+            )
+            if proc.returncode != 0:
+                raise SystemExit(f"scene {i} with {name} failed:\n{proc.stderr[-3000:]}")
+            rec = json.loads(proc.stdout.strip().splitlines()[-1])
+            row[name] = {"cpu_s": rec["cpu_time"], "verify_wall_s": rec["timing"]["verify"]}
+            row.update(n_objects=rec["n_objects"], group=rec["object_id"], verified=rec["verified"])
+        rows.append(row)
+    files = {name: _scene_files(tmp / name) for name in variants}
+    before = files["before"]
+    same = {name: sum(1 for k, v in before.items() if f.get(k) == v) for name, f in files.items() if name != "before"}
+    labels = {
+        name: sum(1 for k, v in before.items() if k.endswith("_grasps.txt") and f.get(k) == v)
+        for name, f in files.items()
+        if name != "before"
+    }
+    statuses = {}
+    for name, f in files.items():
+        if name == "before":
+            continue
+        agree = total = 0
+        for k, v in before.items():
+            if k.endswith("_scene.json"):
+                ta, tb = json.loads(v)["trials"], json.loads(f[k])["trials"]
+                total += len(ta)
+                agree += sum(x.get("success") == y.get("success") for x, y in zip(ta, tb))
+        statuses[name] = {"trials": total, "same_success": agree}
+    shutil.rmtree(tmp, ignore_errors=True)
+    cand = sum(r["verified"] for r in rows)
+    tot = {name: sum(r[name]["cpu_s"] for r in rows) for name in variants}
+    return {
+        "ref": ref,
+        "indices": indices,
+        "seed": seed,
+        "objects": objects,
+        "drop_stop": drop_stop,
+        "scenes": rows,
+        "cpu_s_per_scene": {k: round(v / len(rows), 3) for k, v in tot.items()},
+        "cpu_ms_per_candidate": {k: round(1000 * v / max(cand, 1), 2) for k, v in tot.items()},
+        "cpu_ratio_before_over": {k: round(tot["before"] / v, 3) for k, v in tot.items() if k != "before"},
+        "files": len(before),
+        "files_identical": same,
+        "grasp_files": sum(1 for k in before if k.endswith("_grasps.txt")),
+        "grasp_files_identical": labels,
+        "trial_success_agreement": statuses,
+    }
+
+
+def loop_markdown(r: dict, machine: str, command: str) -> str:
+    names = list(r["cpu_s_per_scene"])
+    lines = [
+        "# Dataset labels: CPU cost of the trial loop before and after (issue 32)",
+        "",
+        f"Command: `{command}`  ",
+        f"Machine: {machine}, {time.strftime('%Y-%m-%d')}; CPU seconds of each scene (its record's `cpu_time`), "
+        "every scene in a fresh process, the variants alternately; the machine was shared (load 3 to 5), "
+        "so single scenes vary by 10 to 20 % between runs.",
+        "",
+        f"`before` is git `{r['ref']}`; `after` this checkout; scenes of `--objects {r['objects']} --seed {r['seed']}`"
+        " at the default config (128 candidates).",
+        "",
+        "| scene | group | objects | verified | " + " | ".join(f"{n} CPU s" for n in names) + " |",
+        "|---|---|---|---|" + "---|" * len(names),
+    ]
+    for s in r["scenes"]:
+        lines.append(
+            f"| {s['index']} | {s['group']} | {s['n_objects']} | {s['verified']} | "
+            + " | ".join(f"{s[n]['cpu_s']:.2f}" for n in names)
+            + " |"
+        )
+    lines += [
+        "| **per scene** | | | | " + " | ".join(f"**{r['cpu_s_per_scene'][n]:.2f}**" for n in names) + " |",
+        "| per verified candidate (ms) | | | | "
+        + " | ".join(f"{r['cpu_ms_per_candidate'][n]:.1f}" for n in names)
+        + " |",
+        "",
+        "| variant | CPU ratio (before / it) | files identical | label files identical | trials with the same success |",
+        "|---|---|---|---|---|",
+    ]
+    for n in names[1:]:
+        t = r["trial_success_agreement"][n]
+        lines.append(
+            f"| {n} | {r['cpu_ratio_before_over'][n]:.3f} | {r['files_identical'][n]} / {r['files']} | "
+            f"{r['grasp_files_identical'][n]} / {r['grasp_files']} | {t['same_success']} / {t['trials']} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenes", type=int, default=40)
@@ -229,7 +363,22 @@ def main() -> None:
     )
     ap.add_argument("--checks-only", action="store_true", help="run only the checks on an existing --out dataset")
     ap.add_argument("--json", default=None, help="also write the report as JSON")
+    ap.add_argument("--before", default=None, metavar="REF", help="compare the trial loop with git REF's (issue 32)")
+    ap.add_argument("--indices", default="0,6,9,12", help="--before: scene indices (default 0,6,9,12)")
+    ap.add_argument("--drop-stop", type=float, default=None, metavar="S", help="--before: also with the drop stop")
+    ap.add_argument("--md", default=None, help="--before: write the report as Markdown here")
     args = ap.parse_args()
+    if args.before:
+        indices = [int(x) for x in args.indices.split(",")]
+        r = compare_loops(args.before, indices, args.seed, args.objects or "both2", args.drop_stop)
+        machine = f"{platform.node()}, {os.cpu_count()} CPUs ({platform.processor() or platform.machine()})"
+        command = "python benchmarks/bench_datagen.py " + " ".join(sys.argv[1:])
+        print(json.dumps(r, indent=1))
+        if args.md:
+            Path(args.md).write_text(loop_markdown(r, machine, command))
+        if args.json:
+            Path(args.json).write_text(json.dumps(r, indent=1))
+        return
 
     tmp = None
     if args.out:

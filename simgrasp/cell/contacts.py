@@ -233,6 +233,12 @@ class ContactMonitor:
         self._key: bytes | None = None  # the contact set self._p describes
         self._p: _Plan | None = None
         self._touched_key: bytes | None = None  # the last contact set whose touches were recorded
+        # :meth:`record`'s steps not yet folded in: contact set -> (its plan, the rows' forces of each step)
+        self._pending: dict[bytes, tuple[_Plan, list[np.ndarray]]] = {}
+        self._rows: list[np.ndarray] | None = None  # the list of the current contact set in _pending
+        self._last: tuple[_Plan, np.ndarray] | None = None  # the last recorded step (None: no object rows)
+        self._key_rows: bytes | None = None  # the contact set of self._rows
+        self._dirty = False  # steps recorded since the last flush
 
     def _current(self, data: mujoco.MjData, con=None) -> tuple[bytes, _Plan]:
         if con is None:
@@ -251,20 +257,120 @@ class ContactMonitor:
         # set with self._key, which a contact set's key only equals once a plan has been made for it
         return key, cast(_Plan, self._p)
 
-    def update(self, data: mujoco.MjData, collide: bool = True, watch: bool = True) -> None:
-        """Fold this step's contacts in.  ``collide``: robot touches; ``watch``: forces."""
-        if data.ncon == 0:
-            self.squeeze[:] = 0.0
-            return
-        con = data.contact  # each access builds the contact list's views: once a step
-        key, p = self._current(data, con)
-        if collide and key != self._touched_key:  # touches depend on the contact set only
+    def _touches(self, key: bytes, p: _Plan) -> None:
+        if key != self._touched_key:  # touches depend on the contact set only
             self._touched_key = key
             if len(p.touch):
                 self.robot_touch[p.touch] = True
                 if len(p.body_touch):
                     self.body_touch[p.body_touch] = True
             self.table_touch = self.table_touch or p.table
+
+    def record(self, data: mujoco.MjData, collide: bool = True) -> None:
+        """:meth:`update` with forces watched, folded later: this step's touches are noted and its rows'
+        normal forces kept; :meth:`flush` folds the kept steps in, with the same bits as :meth:`update`
+        after each step (a peak is a maximum over steps, so it does not depend on the order they are
+        folded in; the current squeeze is the last step's).  Per step this costs a third of
+        :meth:`update`, whose Python loop over the rows was a third of a candidate trial's CPU time.
+        Until :meth:`flush`, only :meth:`squeeze_now` reads the current step."""
+        t = self.table
+        if not t.elliptic:  # (the forces of pyramidal cones need mj_contactForce per contact: at once)
+            self.flush()
+            self.update(data, collide, True)
+            return
+        self._dirty = True
+        if data.ncon == 0:
+            self._last = None
+            return
+        con = data.contact
+        key, p = self._current(data, con)
+        if collide:
+            self._touches(key, p)
+        if not len(p.rows):
+            self._last = None
+            return
+        adr = con.efc_address[p.rows]
+        ef = data.efc_force
+        # (the built-in min of a short list costs a fifth of ndarray.min's call)
+        if len(ef) and (min(adr.tolist()) if len(adr) <= VECTOR_ROWS else adr.min()) >= 0:
+            f = ef[adr]
+        else:  # a contact without constraint rows has no force (as in update)
+            f = np.where(adr >= 0, ef[np.maximum(adr, 0)], 0.0) if len(ef) else np.zeros(len(adr))
+        if self._rows is None or self._key_rows != key:
+            entry = self._pending.get(key)
+            if entry is None:
+                entry = self._pending[key] = (p, [])
+            self._rows, self._key_rows = entry[1], key
+        self._rows.append(f)
+        self._last = (p, f)
+
+    def squeeze_now(self, i: int) -> float:
+        """The squeeze on object ``i`` at the last step (:meth:`update`'s or :meth:`record`'s)."""
+        if not self._dirty:
+            return float(self.squeeze[i])
+        if self._last is None:
+            return 0.0
+        p, f = self._last
+        left = right = 0.0
+        for j in np.flatnonzero(p.left_obj == i).tolist():
+            left += float(f[p.left_rows[j]])
+        for j in np.flatnonzero(p.right_obj == i).tolist():
+            right += float(f[p.right_rows[j]])
+        if len(p.rows) > VECTOR_ROWS:  # np.minimum, as _fold_arrays
+            return float(np.minimum(left, right))
+        return min(left, right)
+
+    def flush(self) -> None:
+        """Fold the steps :meth:`record` kept into the statistics (as :meth:`update` after each would have)."""
+        if not self._dirty:
+            return
+        self._dirty = False
+        n = self.table.n_obj
+        peak, psq = self.peak_force, self.peak_squeeze
+        for p, rows in self._pending.values():
+            forces = np.array(rows)  # (steps, rows)
+            steps = len(forces)
+            # every sum adds its terms in row order from 0.0, as update's loop and bincount do
+            tot = np.zeros((steps, len(p.pair_obj)))
+            for j, pr in enumerate(p.pair):
+                tot[:, pr] += forces[:, j]
+            left, right = np.zeros((steps, n)), np.zeros((steps, n))
+            for j, o in zip(p.left_rows.tolist(), p.left_obj.tolist()):
+                left[:, o] += forces[:, j]
+            for j, o in zip(p.right_rows.tolist(), p.right_obj.tolist()):
+                right[:, o] += forces[:, j]
+            # update's min(left, right) (NaN only from the right), or _fold_arrays' np.minimum
+            sq = np.minimum(left, right) if len(p.rows) > VECTOR_ROWS else np.where(right < left, right, left)
+            # a peak takes a value larger than itself, never NaN: the largest value that is not NaN
+            for o, v in zip(p.pair_obj, np.fmax.reduce(tot, axis=0).tolist()):
+                if v > peak[o]:
+                    peak[o] = v
+            v = np.fmax.reduce(sq, axis=0)
+            np.copyto(psq, v, where=v > psq)
+        self._pending.clear()
+        self._rows = None
+        if self._last is None:
+            self.squeeze[:] = 0.0
+        else:
+            p, f = self._last
+            lf = np.bincount(p.left_obj, weights=f[p.left_rows], minlength=n)
+            rf = np.bincount(p.right_obj, weights=f[p.right_rows], minlength=n)
+            if len(p.rows) > VECTOR_ROWS:
+                np.minimum(lf, rf, out=self.squeeze)
+            else:
+                self.squeeze[:] = np.where(rf < lf, rf, lf)
+        self._last = None
+
+    def update(self, data: mujoco.MjData, collide: bool = True, watch: bool = True) -> None:
+        """Fold this step's contacts in.  ``collide``: robot touches; ``watch``: forces."""
+        self.flush()
+        if data.ncon == 0:
+            self.squeeze[:] = 0.0
+            return
+        con = data.contact  # each access builds the contact list's views: once a step
+        key, p = self._current(data, con)
+        if collide:
+            self._touches(key, p)
         if not watch:
             return
         if not len(p.rows):

@@ -51,6 +51,11 @@ from simgrasp.outcome import Outcome
 STRAIN_EVERY = 5
 #: The target's height is checked this often (s) during lift and hold (the drop bookkeeping).
 HEIGHT_EVERY = 0.05
+#: Fold the contact forces of a :func:`run_steps` call once at its end (:meth:`ContactMonitor.record`)
+#: rather than after every step (:meth:`ContactMonitor.update`): the same bits, a third of the cost per
+#: step.  False gives the per-step loop as it was before issue 32, which tests/test_datagen_fast.py runs
+#: beside this one and compares byte for byte.
+DEFER_CONTACTS = True
 
 
 @dataclass(frozen=True)
@@ -164,7 +169,9 @@ def run_steps(
 
     Targets shorter than ``n`` hold their last value.  ``collide``: record robot contacts with objects /
     the table.  ``watch``: record contact forces.  ``strain``: sample the deformables' jaw-axis strain
-    every :data:`STRAIN_EVERY` steps (and at the last).  ``after_step``: called after each step's readings.
+    every :data:`STRAIN_EVERY` steps (and at the last).  ``after_step``: called after each step's readings
+    (``mon`` is folded at the end of the call: a callback reads a step through
+    :meth:`ContactMonitor.squeeze_now`).
     """
     m, d = c.model, c.data
     ctrl = d.ctrl
@@ -174,6 +181,7 @@ def run_steps(
     cb = c.step_callback
     strain = strain and c.strains.any
     active = c.active() if strain else None
+    defer = DEFER_CONTACTS and watch
     for i in range(n):
         if i < na:
             ctrl[actuators] = targets[i]  # type: ignore[index]
@@ -183,12 +191,17 @@ def run_steps(
         if cb is not None:
             cb()
         if mon is not None:
-            mon.update(d, collide, watch)
+            if defer:
+                mon.record(d, collide)
+            else:
+                mon.update(d, collide, watch)
         if strain and (i % STRAIN_EVERY == 0 or i == n - 1):
             point, axis = c.jaw_axis()
             c.strains.update(d, active, point, axis, c.pad_gap())  # type: ignore[arg-type]
         if after_step is not None:
             after_step()
+    if mon is not None:
+        mon.flush()
 
 
 def check_state(c: Carrier, max_object_speed: float) -> None:
@@ -212,6 +225,7 @@ def execute_grasp(
     motion: GraspMotion,
     stop_when_damaged: bool = False,
     stop_early: bool = False,
+    drop_stop_time: float | None = None,
 ) -> Outcome:
     """Run one grasp on carrier ``c`` and return its outcome (never raises for a bad grasp).
 
@@ -220,12 +234,16 @@ def execute_grasp(
     ``stop_early``: also end it when the outcome is decided (a target no finger touches after the
     squeeze cannot come up; a target that has left the fingers during the hold does not come back),
     for a verifier that needs only the outcome (``extra["stopped"]`` says which).
+    ``drop_stop_time`` (s, None: off): also end the lift or the hold once the hand has touched the target at
+    none of the height checks (every :data:`HEIGHT_EVERY`) of this long a span: a dropped target is not
+    picked up again, and without fingers on it the outcome rule cannot call it held.  The outcome stays
+    a failure, but its final state is an earlier one (the record's final width, lift, sim time differ).
     """
     t0 = time.perf_counter()
     sim0 = c.data.time
     out = Outcome(target=target)
     try:
-        _execute(c, grasp, target, motion, out, stop_when_damaged, stop_early)
+        _execute(c, grasp, target, motion, out, stop_when_damaged, stop_early, drop_stop_time)
     except (SimulationError, mujoco.FatalError) as exc:
         out.sim_error, out.success, out.error = True, False, str(exc)
     except (KeyError, ValueError) as exc:
@@ -261,6 +279,7 @@ def _execute(
     out: Outcome,
     stop_when_damaged: bool,
     stop_early: bool,
+    drop_stop_time: float | None = None,
 ) -> None:
     dt = float(c.model.opt.timestep)
     ti = None if target is None else _index(c, target)
@@ -306,7 +325,7 @@ def _execute(
 
         def _note() -> None:  # the gap when both fingers first squeeze the target: the opening it needed
             nonlocal contact_width
-            if contact_width is None and mon.squeeze[target_i] > 0.0:
+            if contact_width is None and mon.squeeze_now(target_i) > 0.0:
                 contact_width = c.opening()
 
         note = _note
@@ -342,6 +361,9 @@ def _execute(
         out.extra["stopped"] = "not touched after closing"
         total = 0
     vgn = None
+    # the drop stop in whole steps: untouched at checks this many steps apart
+    drop_steps = None if drop_stop_time is None else int(round(drop_stop_time / dt))
+    untouched = 0  # consecutive height checks without the hand on the target
     for s in range(0, total, chunk):
         k = min(chunk, total - s)
         run_steps(c, k, lift[s : s + k] if s < n else None, acts, None, mon, False, True, strain=True)
@@ -353,6 +375,11 @@ def _execute(
             if stop_early and s >= n and ti not in c.contacts.touching_robot(c.data):
                 out.extra["stopped"] = "left the hand during the hold"
                 break
+            if drop_steps is not None:
+                untouched = 0 if ti in c.contacts.touching_robot(c.data) else untouched + 1
+                if untouched > 1 and (untouched - 1) * chunk >= drop_steps:
+                    out.extra["stopped"] = "dropped"
+                    break
     check_state(c, motion.max_object_speed)
     out.extra["vgn_success"] = _vgn(c) if vgn is None else vgn
     _judge(c, out, mon, ti, z_start, max_rise, com0, up0, com_max_rise, squeeze_at_close, others)

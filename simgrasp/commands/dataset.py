@@ -94,6 +94,15 @@ def register(subparsers) -> None:
         f"(default {default_hand().default_force:g})",
     )
     add_close_arguments(g)
+    g.add_argument(
+        "--drop-stop",
+        type=float,
+        default=None,
+        metavar="SECONDS",
+        help="end a verification trial's lift or hold once the hand has not touched the target for this "
+        "long (off by default; about 1.1x faster, the same labels, but a dropped trial records an earlier "
+        "final state; recorded in manifest.json)",
+    )
     g.add_argument("--no-progress", action="store_true", help="no progress bar")
     g.set_defaults(func=run)
     pk = sub.add_parser(
@@ -146,6 +155,10 @@ def run(args: argparse.Namespace) -> int:
         cfg = replace(cfg, candidates_per_scene=args.candidates)
     if args.grasp_force is not None:
         cfg = replace(cfg, verify=replace(cfg.verify, grasp_force=grasp_force_arg(args.grasp_force)))
+    if args.drop_stop is not None:
+        if not args.drop_stop > 0:  # (NaN too)
+            raise SimgraspError(f"--drop-stop must be a positive number of seconds, got {args.drop_stop}")
+        cfg = replace(cfg, verify=replace(cfg.verify, drop_stop_time=float(args.drop_stop)))
     close = close_arg(args)
     if close is not None:
         cfg = replace(cfg, verify=replace(cfg.verify, close=close["mode"], epsilon=tuple(close["epsilon"])))

@@ -31,7 +31,7 @@ import numpy as np
 from simgrasp.cell.contacts import ContactTable
 from simgrasp.cell.deform import StrainMonitor
 from simgrasp.embodiments import HandSpec, default_hand
-from simgrasp.objects.mjcf import add_object, flex_id
+from simgrasp.objects.mjcf import add_object, flex_id, object_vertices
 from simgrasp.objects.spec import ObjectSpec
 from simgrasp.scene import HAND_PREFIX, WORKCELL_XML, add_floating_hand, workspace_of
 from simgrasp.scene import PARK as SCENE_PARK
@@ -104,6 +104,7 @@ class Rig:
         self.left_geoms = np.array([g for g in self.hand_geoms if m.geom_bodyid[g] == left])
         self.right_geoms = np.array([g for g in self.hand_geoms if m.geom_bodyid[g] == right])
         self._footprint: np.ndarray | None = None  # made on first use: _hand_footprint
+        self._local: list[np.ndarray] | None = None  # made on first use: local_vertices
         self._contype0 = m.geom_contype.copy()
         self._conaffinity0 = m.geom_conaffinity.copy()
         self.table_geom = m.geom("table").id
@@ -289,6 +290,13 @@ class Rig:
                 m.flex_contype[f] = self._flex_contype0[f] if on else 0
                 m.flex_conaffinity[f] = self._flex_conaffinity0[f] if on else 0
                 m.body_gravcomp[np.flatnonzero(m.body_parentid == b)] = 0.0 if on else 1.0
+
+    def local_vertices(self) -> list[np.ndarray]:
+        """Every object's collision vertices in its body frame (:func:`simgrasp.objects.mjcf.object_vertices`),
+        made on first use and kept: the same for every trial of the rig."""
+        if self._local is None:
+            self._local = [object_vertices(o.spec) for o in self.objects]
+        return self._local
 
     def jaw_axis(self) -> tuple[np.ndarray, np.ndarray]:
         """The point midway between the finger pads and the unit jaw axis, world frame."""

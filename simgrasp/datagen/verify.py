@@ -44,7 +44,6 @@ from simgrasp.datagen.rig import Rig
 from simgrasp.embodiments import default_hand
 from simgrasp.grasp.grasp import WorldGrasp
 from simgrasp.objects.material import Material
-from simgrasp.objects.mjcf import object_vertices
 from simgrasp.outcome import Outcome
 from simgrasp.policies.base import DEFAULT_MU
 from simgrasp.simulation import CellConfig
@@ -75,10 +74,17 @@ class VerifyConfig:
     # touch none of the nearer ones, are left out of the trial: the hand cannot reach them, and
     # their resting contacts would dominate the step time of a pile.  None simulates every object.
     isolate_margin: float | None = 0.03
+    #: s, or None (off, the default): end a trial's lift or hold once the hand has not touched the target
+    #: for this long (the executor's ``drop_stop_time``, issue 32).  The labels agree (benchmarks/
+    #: bench_datagen.md) but a dropped trial's record holds an earlier final state, so it is an option:
+    #: on, it is in the manifest and a resume refuses to mix it with data made without it.
+    drop_stop_time: float | None = None
 
     def to_dict(self) -> dict:
         d = asdict(self)
         d["epsilon"] = list(self.epsilon)
+        if d["drop_stop_time"] is None:  # off: the manifest of data made before the option, byte for byte
+            del d["drop_stop_time"]
         return d
 
     @classmethod
@@ -146,7 +152,14 @@ def verify_grasp(
     w_o = float(np.clip(grasp.width_open, 0.0, rig.hand.max_width))
     gripper.set_grasp_force(rig.model, cfg.grasp_force, rig.hand)
     try:
-        out = execute_grasp(HandCarrier(rig), replace(grasp, width_open=w_o), target, cfg.motion(), stop_early=True)
+        out = execute_grasp(
+            HandCarrier(rig),
+            replace(grasp, width_open=w_o),
+            target,
+            cfg.motion(),
+            stop_early=True,
+            drop_stop_time=cfg.drop_stop_time,
+        )
         return _result(out, w_o, cfg)
     finally:
         rig.isolate(None)
@@ -200,7 +213,7 @@ class HandCarrier:
         self.grip_act = rig.gripper_act
         self.step_callback: Callable[[], None] | None = None
         self.model = rig.model
-        self._local = [object_vertices(o.spec) for o in rig.objects]
+        self._local = rig.local_vertices()  # made once per rig: a trial's carrier is made per candidate
         # a trial simulates the objects the rig has not isolated (their geoms collide)
         m = rig.model
         self._active = np.array(
