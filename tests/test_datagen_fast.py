@@ -106,6 +106,8 @@ def test_drop_stop_is_off_by_default_and_checked():
     on = replace(VerifyConfig(), drop_stop_time=0.1)
     assert VerifyConfig.from_dict(on.to_dict()) == on
     assert VerifyConfig.from_dict(VerifyConfig().to_dict()) == VerifyConfig()
+    assert GenerateConfig().to_dict()["verify"] == VerifyConfig().to_dict()  # the manifest's
+    assert GenerateConfig.from_dict(replace(CFG, verify=on).to_dict()).verify == on
 
 
 @pytest.mark.parametrize("bad", ["0", "-0.1", "nan"])

@@ -143,6 +143,7 @@ class GenerateConfig:
 
     def to_dict(self) -> dict:
         d = asdict(self)
+        d["verify"] = self.verify.to_dict()  # (its options at their defaults left out: the manifests as they were)
         d["generator_version"] = GENERATOR_VERSION
         d["benchmark"] = benchmark_constants()
         # The sensor model by name too (``simgrasp bench --depth-noise NAME`` applies the same one).
