@@ -236,7 +236,7 @@ def compare_loops(ref: str, indices: list[int], seed: int, objects: str, drop_st
     for i in indices:
         row: dict = {"index": i}
         for name, (root, ds) in variants.items():  # one fresh process each, alternately: the same load
-            out = tmp / name
+            out = tmp / "out" / name  # not under tmp / "before": that holds the old code
             env = dict(os.environ, PYTHONPATH=str(root), MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"))
             proc = subprocess.run(
                 [sys.executable, "-c", _SCENE, str(out), str(seed), objects, str(i), ds],
@@ -251,7 +251,7 @@ def compare_loops(ref: str, indices: list[int], seed: int, objects: str, drop_st
             row[name] = {"cpu_s": rec["cpu_time"], "verify_wall_s": rec["timing"]["verify"]}
             row.update(n_objects=rec["n_objects"], group=rec["object_id"], verified=rec["verified"])
         rows.append(row)
-    files = {name: _scene_files(tmp / name) for name in variants}
+    files = {name: _scene_files(tmp / "out" / name) for name in variants}
     before = files["before"]
     same = {name: sum(1 for k, v in before.items() if f.get(k) == v) for name, f in files.items() if name != "before"}
     labels = {

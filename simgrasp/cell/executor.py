@@ -164,6 +164,7 @@ def run_steps(
     watch: bool = False,
     strain: bool = False,
     after_step: Callable[[], None] | None = None,
+    fold: bool = True,
 ) -> None:
     """Step ``n`` times, feeding per-step carrier targets (n', k) to ``actuators`` and gripper commands (n'',).
 
@@ -171,7 +172,8 @@ def run_steps(
     the table.  ``watch``: record contact forces.  ``strain``: sample the deformables' jaw-axis strain
     every :data:`STRAIN_EVERY` steps (and at the last).  ``after_step``: called after each step's readings
     (``mon`` is folded at the end of the call: a callback reads a step through
-    :meth:`ContactMonitor.squeeze_now`).
+    :meth:`ContactMonitor.squeeze_now`).  ``fold=False`` leaves that to the caller (``mon.flush()``): the
+    lift and hold run in short pieces for their height checks, and nothing reads the monitor between them.
     """
     m, d = c.model, c.data
     ctrl = d.ctrl
@@ -200,7 +202,7 @@ def run_steps(
             c.strains.update(d, active, point, axis, c.pad_gap())  # type: ignore[arg-type]
         if after_step is not None:
             after_step()
-    if mon is not None:
+    if mon is not None and fold:
         mon.flush()
 
 
@@ -366,7 +368,7 @@ def _execute(
     untouched = 0  # consecutive height checks without the hand on the target
     for s in range(0, total, chunk):
         k = min(chunk, total - s)
-        run_steps(c, k, lift[s : s + k] if s < n else None, acts, None, mon, False, True, strain=True)
+        run_steps(c, k, lift[s : s + k] if s < n else None, acts, None, mon, False, True, strain=True, fold=False)
         if vgn is None and s + k >= n:  # VGN checks right after its lift
             vgn = _vgn(c)
         if ti is not None and z_start is not None:
@@ -380,6 +382,7 @@ def _execute(
                 if untouched > 1 and (untouched - 1) * chunk >= drop_steps:
                     out.extra["stopped"] = "dropped"
                     break
+    mon.flush()
     check_state(c, motion.max_object_speed)
     out.extra["vgn_success"] = _vgn(c) if vgn is None else vgn
     _judge(c, out, mon, ti, z_start, max_rise, com0, up0, com_max_rise, squeeze_at_close, others)
