@@ -29,6 +29,7 @@ from simgrasp.embodiments import Embodiment, HandSpec
 from simgrasp.gripper import add_gripper_actuator, add_position_servo
 from simgrasp.objects.mjcf import add_object
 from simgrasp.objects.spec import ObjectSpec
+from simgrasp.reach import unreachable_pairs
 
 #: The cell of the default embodiment as one file, for the viewer (the model is built from its parts).
 SCENE_XML = simgrasp.ASSETS / "scene.xml"
@@ -56,6 +57,8 @@ YAW_KP, YAW_KV = 200.0, 8.0
 SLIDE_FORCE, YAW_TORQUE = 200.0, 20.0
 _CACHE_SIZE = 8
 _CACHE: OrderedDict[str, tuple[object, tuple[str, ...]]] = OrderedDict()
+#: The robot's body pairs that can never touch (:func:`simgrasp.reach.unreachable_pairs`), by embodiment digest.
+_UNREACHABLE: dict[str, list[tuple[str, str]]] = {}
 
 
 @dataclass(frozen=True)
@@ -244,11 +247,28 @@ def add_floating_hand(spec: mujoco.MjSpec, hand: HandSpec) -> None:
         add_position_servo(spec, f"carrier_{axis_name}", mujoco.mjtTrn.mjTRN_JOINT, f"carrier_{axis_name}", kp, kv, lim)
 
 
-def build_spec(objects: Sequence[ObjectSpec], embodiment: Embodiment | None = None, carrier: str = "arm"):
+def robot_exclusions(emb: Embodiment) -> list[tuple[str, str]]:
+    """The body pairs of ``emb``'s arm and hand in the work cell (the world's static geoms included) that can
+    never touch at any joint configuration (:func:`simgrasp.reach.unreachable_pairs`; derived once per
+    embodiment and process)."""
+    key = _digest([], emb)
+    if key not in _UNREACHABLE:
+        m = robot_spec(emb).compile()
+        _UNREACHABLE[key] = unreachable_pairs(m, m.body(emb.arm.base_body).id)
+    return list(_UNREACHABLE[key])
+
+
+def build_spec(
+    objects: Sequence[ObjectSpec],
+    embodiment: Embodiment | None = None,
+    carrier: str = "arm",
+    contact_exclusions: bool = False,
+):
     """The cell's ``MjSpec``: the embodiment (default: :data:`simgrasp.embodiments.DEFAULT`) in the work
     cell + its gripper actuator + parked objects.  ``carrier`` (:data:`simgrasp.embodiments.CARRIERS`):
     ``arm``, the embodiment's arm carrying its hand; ``floating``, its hand alone on the floating carrier
-    (:func:`add_floating_hand`), no arm.
+    (:func:`add_floating_hand`), no arm.  ``contact_exclusions`` (the arm only): the pairs of
+    :func:`robot_exclusions` are excluded from collision checking (they cannot touch: no result changes).
 
     Returns (spec, names) with ``names`` the objects' body names in order.
     """
@@ -258,6 +278,9 @@ def build_spec(objects: Sequence[ObjectSpec], embodiment: Embodiment | None = No
         add_floating_hand(spec, emb.hand)
     elif carrier == "arm":
         spec = robot_spec(emb)
+        for a, b in robot_exclusions(emb) if contact_exclusions else []:
+            exclude = spec.add_exclude()
+            exclude.bodyname1, exclude.bodyname2 = a, b
     else:
         raise ValueError(f"unknown carrier {carrier!r} (known: {', '.join(embodiments.CARRIERS)})")
     if spec.actuator(emb.hand.actuator) is None:
@@ -282,14 +305,19 @@ def build_spec(objects: Sequence[ObjectSpec], embodiment: Embodiment | None = No
     return spec, names
 
 
-def build_model(objects: Sequence[ObjectSpec], embodiment: Embodiment | None = None, carrier: str = "arm"):
-    """A fresh copy of the compiled cell model for ``objects`` and ``carrier`` (cached) and the objects' body
-    names."""
+def build_model(
+    objects: Sequence[ObjectSpec],
+    embodiment: Embodiment | None = None,
+    carrier: str = "arm",
+    contact_exclusions: bool = False,
+):
+    """A fresh copy of the compiled cell model for ``objects``, ``carrier`` and ``contact_exclusions``
+    (:func:`build_spec`; cached) and the objects' body names."""
     emb = embodiment or embodiments.get()
-    key = f"{carrier}:{_digest(objects, emb)}"
+    key = f"{carrier}:{int(contact_exclusions)}:{_digest(objects, emb)}"
     hit = _CACHE.get(key)
     if hit is None:
-        spec, names = build_spec(objects, emb, carrier)
+        spec, names = build_spec(objects, emb, carrier, contact_exclusions)
         hit = (spec.compile(), names)
         _CACHE[key] = hit
         while len(_CACHE) > _CACHE_SIZE:

@@ -75,6 +75,11 @@ class CellConfig:
     # them.  Changes outcomes (contact dynamics are chaotic), so off unless a run asks for it
     # (``bench clutter --sleep``, recorded in config.json); benchmarks/bench_sleep.py validates it.
     sleep: bool = False
+    #: Leave out of collision checking the robot's body pairs that can never touch at any joint configuration
+    #: (:func:`simgrasp.scene.robot_exclusions`, rule in :mod:`simgrasp.reach`): no result changes, the narrow
+    #: phase has less to do.  The arm cell only; the benchmark turns it on (``--contact-exclusions``,
+    #: benchmarks/speedups/contact_exclusions.md).
+    contact_exclusions: bool = False
     width: int = 640
     height: int = 480
 
@@ -125,7 +130,7 @@ class Cell:
         hand = self.hand
         self.grasp_force = hand.default_force if self.config.grasp_force is None else float(self.config.grasp_force)
         self.specs = list(objects)
-        self.model, names = build_model(self.specs, self.embodiment, self.carrier_name)
+        self.model, names = build_model(self.specs, self.embodiment, self.carrier_name, self.config.contact_exclusions)
         self._names = list(names)
         self._index = {n: i for i, n in enumerate(self._names)}
         m = self.model

@@ -102,7 +102,7 @@ class WorkerContext:
 
     @property
     def cell_config(self) -> CellConfig:
-        """The cell's configuration for this run (its grasp force, island sleeping)."""
+        """The cell's configuration for this run (its grasp force, island sleeping, contact exclusions)."""
         from simgrasp.simulation import CellConfig  # lazy: MuJoCo (see TYPE_CHECKING)
 
         mode, epsilon = close_of(self.params.close)
@@ -112,6 +112,7 @@ class WorkerContext:
             embodiment=self.params.embodiment_name,
             close=mode,
             epsilon=epsilon,
+            contact_exclusions=self.params.contact_exclusions,
         )
 
     @property

@@ -121,6 +121,10 @@ class RunConfig:
     #: ``--close`` (simgrasp.closing.close_setting): recorded when it is not the default (position), so the
     #: configs of every run made before there was a choice stay as they were, and resume.
     close: dict[str, Any] | None = None
+    #: ``--contact-exclusions`` (the robot's body pairs that can never touch are not collision-checked,
+    #: simgrasp.reach; changes no result); recorded only when on, so the configs of runs made before it stay
+    #: as they were.
+    contact_exclusions: bool = False
 
     @property
     def embodiment_name(self) -> str:
@@ -146,6 +150,8 @@ class RunConfig:
                 d[k] = v
         if self.check_fingers:
             d["check_fingers"] = True
+        if self.contact_exclusions:
+            d["contact_exclusions"] = True
         return d
 
     @classmethod
@@ -162,6 +168,7 @@ class RunConfig:
             if d.get(k) is not None:
                 kw[k] = d[k]
         kw["check_fingers"] = bool(d.get("check_fingers", False))
+        kw["contact_exclusions"] = bool(d.get("contact_exclusions", False))
         return cls(params=params.from_dict(d), **kw)
 
     @property
@@ -196,6 +203,7 @@ class RunConfig:
             embodiment=self.embodiment,
             close=self.close,
             film_states_dir=film_states_dir,
+            contact_exclusions=self.contact_exclusions,
             **self.params.worker(),
         )
 
@@ -227,6 +235,8 @@ class TrialContext:
     close: dict[str, Any] | None = None
     #: Where each trial keeps the states its film needs (simgrasp.bench.film_states); None: nowhere.
     film_states_dir: str | None = None
+    #: The cell's contact exclusions (:attr:`RunConfig.contact_exclusions`).
+    contact_exclusions: bool = False
 
     @property
     def embodiment_name(self) -> str:
@@ -261,6 +271,8 @@ class TrialContext:
             d["close"] = self.close
         if self.film_states_dir is not None:  # only when recording: other contexts stay as they were
             d["film_states_dir"] = self.film_states_dir
+        if self.contact_exclusions:
+            d["contact_exclusions"] = True
         return d
 
     @classmethod
@@ -286,6 +298,7 @@ class TrialContext:
             embodiment=d.get("embodiment"),
             close=d.get("close"),
             film_states_dir=d.get("film_states_dir"),
+            contact_exclusions=bool(d.get("contact_exclusions")),
             **kw,
         )
 

@@ -173,7 +173,8 @@ def _dump_model(cell, inner: float = BOX_INNER):
     models = cell.__dict__.setdefault("_dump_box_models", {})
     model = models.get(inner)
     if model is None:
-        spec, names = build_spec(cell.specs, cell.embodiment, cell.carrier_name)  # the arm or the floating hand
+        # the arm or the floating hand, with the cell's contact exclusions (the same physics)
+        spec, names = build_spec(cell.specs, cell.embodiment, cell.carrier_name, cell.config.contact_exclusions)
         if list(names) != cell.object_names():
             raise RuntimeError("dump model and cell disagree on object names")
         ws = cell.workspace

@@ -115,6 +115,14 @@ def _common(p: argparse.ArgumentParser, trials_help: str | None) -> None:
         "surface the depth image shows (the object itself or a neighbour), as a cell's pre-grasp "
         "collision check would (simgrasp.grasp.clearance; recorded in config.json; off by default)",
     )
+    p.add_argument(
+        "--contact-exclusions",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="leave out of collision checking the robot's body pairs that can never touch at any joint "
+        "configuration (simgrasp/reach.py): the same results, less CPU "
+        "(benchmarks/speedups/contact_exclusions.md; recorded in config.json; on by default)",
+    )
     add_sensor_arguments(p)
     if trials_help:
         p.add_argument("--trials", type=int, default=None, help=trials_help)
@@ -304,6 +312,9 @@ def build(args: argparse.Namespace) -> BenchRun:
         run = replace(run, check_fingers=True, clearance=ClearanceConfig().to_dict())
         cmd += ["--check-fingers"]
         tag += "-fingers"
+    if args.contact_exclusions:  # only when on: the configs of runs made before it stay as they were
+        run = replace(run, contact_exclusions=True)
+        cmd += ["--contact-exclusions"]
     if sensor.slug:
         tag += f"-{sensor.slug}"
     if run.embodiment is not None:
