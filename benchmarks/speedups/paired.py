@@ -22,6 +22,7 @@ is written by this command, never by hand.
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import math
 import os
@@ -47,6 +48,22 @@ SPEEDUPS: dict[str, tuple[str, list[str], list[str], list[str], str]] = {
         ["--sleep"],
         "MuJoCo island sleeping in clutter once the pile has settled (`Cell.allow_sleep`), on the ceiling "
         "oracle's episodes",
+    ),
+    "contact_exclusions": (
+        "single",
+        ["--policy", "oracle"],
+        ["--no-contact-exclusions"],
+        ["--contact-exclusions"],
+        "the robot's body pairs that can never touch left out of collision checking (simgrasp/reach.py), on the "
+        "ceiling oracle's single trials",
+    ),
+    "contact_exclusions_clutter": (
+        "clutter",
+        ["--policy", "oracle"],
+        ["--no-contact-exclusions"],
+        ["--contact-exclusions"],
+        "the robot's body pairs that can never touch left out of collision checking (simgrasp/reach.py), on the "
+        "ceiling oracle's clutter episodes",
     ),
 }
 
@@ -89,14 +106,22 @@ def run(argv: list[str], out: Path) -> dict:
     if p.returncode not in (0, 1):
         raise SystemExit(f"{' '.join(argv)} failed:\n{p.stderr[-3000:]}")
     ru1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    from simgrasp.bench.replay import outcome_view
+
     with open(out / "trials.jsonl") as f:
-        recs = [slim(json.loads(line)) for line in f if line.strip()]
+        full = [json.loads(line) for line in f if line.strip()]
+    recs = [slim(r) for r in full]
+    # each record's outcome fields (no timings) at every depth, hashed: the two sides' records compared bit for bit
+    digests = {
+        r["id"]: hashlib.sha256(json.dumps(outcome_view(r), sort_keys=True).encode()).hexdigest()[:16] for r in full
+    }
     return {
         "command": "simgrasp " + " ".join(argv),
         "wall_s": round(time.perf_counter() - t0, 1),
         "cpu_s": round((ru1.ru_utime - ru0.ru_utime) + (ru1.ru_stime - ru0.ru_stime), 1),
         "load_before": load0,
         "records": recs,
+        "digests": digests,
     }
 
 
@@ -172,6 +197,18 @@ def analyse(res: dict) -> dict:
     return a
 
 
+def identical_line(res: dict) -> list[str]:
+    """How many records are the same both ways, outcome field by outcome field (runs that kept the digests)."""
+    a, b = res["off"].get("digests"), res["on"].get("digests")
+    if not a or not b:
+        return []
+    same = sum(a.get(k) == v for k, v in b.items())
+    return [
+        f"Records identical both ways (every outcome field at every depth, timings aside): **{same} of {len(b)}**.",
+        "",
+    ]
+
+
 def report(res: dict) -> str:
     a = analyse(res)
     pct = lambda k, n: f"{k}/{n} ({100.0 * k / max(n, 1):.1f} %)"  # noqa: E731
@@ -201,6 +238,7 @@ def report(res: dict) -> str:
         f"| CPU s per {unit[:-1]} | {a['cpu_per_attempt'][0]:.2f} | {a['cpu_per_attempt'][1]:.2f} |",
         f"| wall s | {res['off']['wall_s']:.0f} | {res['on']['wall_s']:.0f} |",
         "",
+        *identical_line(res),
         f"Success difference (with - without): {100 * d:+.1f} points, 95 % interval [{100 * lo:+.1f}, {100 * hi:+.1f}] "
         "(Newcombe, hybrid Wilson)"
         + (
