@@ -77,8 +77,9 @@ class CellConfig:
     sleep: bool = False
     #: Leave out of collision checking the robot's body pairs that can never touch at any joint configuration
     #: (:func:`simgrasp.scene.robot_exclusions`, rule in :mod:`simgrasp.reach`): no result changes, the narrow
-    #: phase has less to do.  The arm cell only; the benchmark turns it on (``--contact-exclusions``,
-    #: benchmarks/speedups/contact_exclusions.md).
+    #: phase is asked less.  The arm cell only (``bench --contact-exclusions``).  Off by default: it saves no
+    #: measurable CPU (benchmarks/speedups/step_profile_exclusions.md: MuJoCo's broad phase already drops those
+    #: pairs at the body level).
     contact_exclusions: bool = False
     width: int = 640
     height: int = 480

@@ -1,6 +1,7 @@
-"""Session 15's speed-ups of the benchmark cell (issue 34 items 1 and 4): contact exclusions of the robot's body
-pairs that can never touch (simgrasp/reach.py), on by default, ``--no-contact-exclusions`` to turn them off;
-results identical either way and for any worker count."""
+"""Session 15's speed-up candidates for the benchmark cell (issue 34 item 1): contact exclusions of the robot's
+body pairs that can never touch (simgrasp/reach.py), ``bench --contact-exclusions``; results identical either
+way and for any worker count.  Off by default: they save no measurable CPU
+(benchmarks/speedups/step_profile_exclusions.md)."""
 
 import json
 
@@ -92,10 +93,11 @@ def _config(tmp_path, *argv: str) -> dict:
 
 
 @pytest.mark.slow
-def test_exclusions_are_on_by_default_recorded_and_can_be_turned_off(tmp_path):
-    assert _config(tmp_path / "a")["contact_exclusions"] is True
-    # off: recorded as runs made before it always were (no key), so they read back and resume as made
+def test_exclusions_are_off_by_default_and_recorded_when_asked_for(tmp_path):
+    # off (they save no measurable CPU): recorded as runs made before them always were (no key)
+    assert "contact_exclusions" not in _config(tmp_path / "a")
     assert "contact_exclusions" not in _config(tmp_path / "b", "--no-contact-exclusions")
+    assert _config(tmp_path / "c", "--contact-exclusions")["contact_exclusions"] is True
 
 
 @pytest.mark.sim
@@ -141,11 +143,13 @@ def test_no_excluded_pair_touches_during_a_real_grasp():
 @pytest.mark.sim
 @pytest.mark.slow
 def test_oracle_trials_are_identical_with_and_without_the_exclusions(tmp_path):
-    """The ceiling oracle's single trials (its search simulates many grasps) byte for byte the same both ways."""
+    """The ceiling oracle's single trials (its search simulates many grasps) byte for byte the same both ways, and
+    for one worker and two."""
     runs = []
-    for flag in ("--contact-exclusions", "--no-contact-exclusions"):
+    for flag, workers in (("--contact-exclusions", "2"), ("--no-contact-exclusions", "1")):
         out = tmp_path / flag
-        assert main([*S1, "--policy", "oracle", "--policy-arg", "budget=3", flag, "--out", str(out)]) in (0, 1)
+        argv = [*S1, "--policy", "oracle", "--policy-arg", "budget=3", flag, "--out", str(out), "--workers", workers]
+        assert main(argv) in (0, 1)
         runs.append([outcome_view(r) for r in records(out)])
     assert runs[0] == runs[1] and len(runs[0]) == 3
     cfg = json.loads((tmp_path / "--contact-exclusions" / "config.json").read_text())["run"]

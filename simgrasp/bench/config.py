@@ -122,8 +122,8 @@ class RunConfig:
     #: configs of every run made before there was a choice stay as they were, and resume.
     close: dict[str, Any] | None = None
     #: ``--contact-exclusions`` (the robot's body pairs that can never touch are not collision-checked,
-    #: simgrasp.reach; changes no result); recorded only when on, so the configs of runs made before it stay
-    #: as they were.
+    #: simgrasp.reach; changes no result; off by default); recorded only when on, so the configs of runs
+    #: without it stay as they were.
     contact_exclusions: bool = False
 
     @property

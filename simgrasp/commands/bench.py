@@ -118,10 +118,11 @@ def _common(p: argparse.ArgumentParser, trials_help: str | None) -> None:
     p.add_argument(
         "--contact-exclusions",
         action=argparse.BooleanOptionalAction,
-        default=True,
+        default=False,
         help="leave out of collision checking the robot's body pairs that can never touch at any joint "
-        "configuration (simgrasp/reach.py): the same results, less CPU "
-        "(benchmarks/speedups/contact_exclusions.md; recorded in config.json; on by default)",
+        "configuration (simgrasp/reach.py): the same results bit for bit, and no measurable CPU saved, since "
+        "MuJoCo's broad phase already drops those pairs (benchmarks/speedups/step_profile_exclusions.md; "
+        "recorded in config.json when on; off by default)",
     )
     add_sensor_arguments(p)
     if trials_help:
@@ -312,7 +313,7 @@ def build(args: argparse.Namespace) -> BenchRun:
         run = replace(run, check_fingers=True, clearance=ClearanceConfig().to_dict())
         cmd += ["--check-fingers"]
         tag += "-fingers"
-    if args.contact_exclusions:  # only when on: the configs of runs made before it stay as they were
+    if args.contact_exclusions:  # only when on: the configs of runs without it stay as they were
         run = replace(run, contact_exclusions=True)
         cmd += ["--contact-exclusions"]
     if sensor.slug:
