@@ -26,6 +26,10 @@ static geoms (the table, its legs, the floor) and a robot body:
 
 Objects are free bodies (a lifted one goes wherever the hand takes it): no pair with an object is
 excluded.
+
+What it saves in the benchmark's cell: nothing measurable (``benchmarks/speedups/step_profile_exclusions.md``,
+1.00x): MuJoCo's broad phase already drops these pairs by their bodies' bounding boxes, so they seldom reach
+the narrow phase at all.  The cell therefore uses them only when asked (``bench --contact-exclusions``).
 """
 
 from __future__ import annotations

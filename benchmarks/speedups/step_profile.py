@@ -71,11 +71,30 @@ def record(argv: list[str], out: Path) -> list[dict]:
     specs = protocols.get(rc.protocol).specs(rc, rc.context(pictures_dir=None))
     fn = protocols.get(rc.protocol).trial
     context(specs[0].params["context"])
+    from simgrasp.simulation import Cell
+
     segs: list[dict] = []
+    go_home = Cell.go_home
     for spec in specs:
+        home = [0]
         with bf.instrumented(record=True) as (steps, _):
-            fn(spec)
+
+            def counted(cell, _steps=steps, _home=home):  # the arm's move home: its steps apart
+                n0 = sum(_steps.steps.values())
+                go_home(cell)
+                _home[0] += sum(_steps.steps.values()) - n0
+
+            Cell.go_home = counted  # type: ignore[method-assign]
+            try:
+                rec = fn(spec)
+            finally:
+                Cell.go_home = go_home  # type: ignore[method-assign]
         segs += steps.segments
+        # the trial's steps by phase (bench_floor's phases) and its attempts, on the first segment
+        phases = segs[len(segs) - len(steps.segments)].setdefault("phases", {})
+        phases.update(steps.steps)
+        phases["of which Cell.go_home (any phase)"] = home[0]
+        phases["attempts"] = int(rec.get("attempts", 1))
     return segs
 
 
@@ -96,7 +115,7 @@ def timers_and_pairs(segs: list[dict]) -> dict:
     narrow: collections.Counter = collections.Counter()
     touch: collections.Counter = collections.Counter()
     niter: list[int] = []
-    robot_root = {}
+    robot_root: dict[int, int] = {}
 
     def count(m, d, g1, g2):  # the default filter (contype / conaffinity), counting what passes it
         if not ((m.geom_contype[g1] & m.geom_conaffinity[g2]) or (m.geom_contype[g2] & m.geom_conaffinity[g1])):
@@ -206,6 +225,23 @@ def section(title: str, argv: list[str], segs: list[dict]) -> list[str]:
     ]
     for p, k in prof["narrow"].most_common(12):
         lines.append(f"| {' - '.join(p)} | {k / n:.2f} | {prof['touch'].get(p, 0) / n:.2f} |")
+    by_phase: dict[str, int] = collections.defaultdict(int)
+    for seg in segs:
+        for k, v in seg.get("phases", {}).items():
+            by_phase[k] += v
+    att = by_phase.pop("attempts", 0) or 1
+    lines += [
+        "",
+        f"Steps by phase of the trial ({att} attempts; `benchmarks/bench_floor.py`'s phases; the settle after an "
+        "attempt is `Cell.go_home`, the arm's move back out of the camera's view, then `Cell.settle`, which "
+        "ends once every object is under 1 cm/s, checked every 0.25 s):",
+        "",
+        "| phase | steps per attempt | share |",
+        "|---|---|---|",
+    ]
+    total = sum(v for k, v in by_phase.items() if not k.startswith("of which")) or 1
+    for k, v in sorted(by_phase.items(), key=lambda kv: -kv[1]):
+        lines.append(f"| {k} | {v / att:.0f} | {100 * v / total:.0f} % |")
     lines += ["", "| solver settings (rolled out in C) | CPU s | end states differ by |", "|---|---|---|"]
     for name, (t, w) in var.items():
         lines.append(f"| {name} | {t:.2f} | {w:.1e} |")
