@@ -31,7 +31,7 @@ HTML_RUNS = {"single-edinet", "single-edinet-ycb50"}
 
 
 #: Reports computed from the committed trials.jsonl files (each script's ``main(argv)``, default arguments).
-ANALYSES = ("width_anatomy", "width_vs_fixed", "ceiling_gap", "hand_contacts")
+ANALYSES = ("width_anatomy", "width_vs_fixed", "ceiling_gap", "hand_contacts", "deformable_cost")
 
 
 def write_analyses() -> list[str]:
