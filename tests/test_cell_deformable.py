@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 import simgrasp  # noqa: F401
+from simgrasp.cell import rules
 from simgrasp.datagen.rig import PlacedObject, Rig
 from simgrasp.datagen.verify import VerifyConfig, verify_grasp
 from simgrasp.grasp.grasp import WorldGrasp
@@ -96,8 +97,13 @@ def test_damage_appears_below_a_mu_threshold_on_the_paper_cup():
         hi = run_trial(cup, seed=0, mu=0.9, cell=c).outcome
     finally:
         c.close()
-    assert lo.damage and lo.max_ovalisation > cup.material.yield_strain
-    assert not hi.damage and hi.max_ovalisation < lo.max_ovalisation
+    # closed to 10 % of its opening the paper cup yields: its body ovalised past yield, or (since physics 3
+    # puts the flex skin on the scan's faces, the grasp lands on a wall) a pinch creased the wall
+    crushed = lo.max_ovalisation > cup.material.yield_strain
+    creased = cup.material.pinch_yields and lo.max_indentation > rules.PINCH_MIN
+    assert lo.damage and (crushed or creased), lo.to_dict()
+    assert not hi.damage, hi.to_dict()
+    assert hi.max_ovalisation <= lo.max_ovalisation and hi.max_indentation < lo.max_indentation, hi.to_dict()
 
 
 @pytest.mark.sim

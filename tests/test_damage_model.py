@@ -32,9 +32,11 @@ def test_a_pinch_damages_only_a_wall_that_flattening_yields():
 
 def test_the_flattening_arithmetic_of_the_cards():
     assert flattening_strain(0.35e-3, 0.0305) == pytest.approx(0.0057377, rel=1e-4)
+    # the paper cup's card: cup stock's 0.309 mm over twice its 33.4 mm mean radius under the pads
+    assert flattening_strain(0.309e-3, 0.0334) == pytest.approx(0.004626, rel=1e-3)
     paper = next(o for o in load_household50() if o.name == "paper_cup").material
     cup_i = next(o for o in load_object_set("ycb50") if o.name == "065-i_cups").material
-    assert paper.pinch_yields and "0.57 %" in paper.source and "0.38 %" in paper.source
+    assert paper.pinch_yields and "0.46 %" in paper.source and "0.38 %" in paper.source
     assert not cup_i.pinch_yields and "a pinch does not yield it" in cup_i.source
 
 
@@ -96,12 +98,15 @@ def _pinch(obj, pose, grasp):
 @pytest.mark.slow
 def test_a_40N_pinch_of_one_pp_cup_wall_lifts_the_cup_undamaged():
     """065-i's wall between the pads (one inside the cup, one outside; the ceiling oracle's grasp of
-    `trial --object 065-i_cups --seed 0`, closed to 2 mm): a pinch, not a squash of the body."""
+    `trial --object 065-i_cups --seed 0`, closed towards 0.5 mm, under the 1.7 mm wall, so that the jaws
+    stall on it; the flex skin lies on the scan's faces since physics 3, so a 2 mm target no longer
+    stalls on the wall): a pinch, not a squash of the body."""
     cup = next(o for o in load_object_set("ycb50") if o.name == "065-i_cups")
     pose = ([0.423468, -0.152241, 0.038316], [0.908849, 0.000158, 0.001028, 0.417123])
-    out = _pinch(cup, pose, WorldGrasp(np.array([0.397311, -0.183953, 0.046082]), 0.560539, 0.029179, 0.002))
+    out = _pinch(cup, pose, WorldGrasp(np.array([0.397311, -0.183953, 0.046082]), 0.560539, 0.029179, 0.0005))
     assert not out.sim_error, out.to_dict()
-    assert out.peak_squeeze_force > 35.0, out.to_dict()  # the pads press the wall with the grasp force
+    # the jaws stall on the wall, short of their target, squeezing it as the issue's done-when asks (30 N)
+    assert out.final_width > 0.0005 + 0.0008 and out.peak_squeeze_force > 30.0, out.to_dict()
     assert out.max_ovalisation == 0.0 and out.max_indentation > 0.0, out.to_dict()
     assert not cup.material.pinch_yields  # 1.7 mm PP flattened: 2.0 % bending against PP's 12 % strain at yield
     assert not out.damage and out.success, out.to_dict()
@@ -110,7 +115,7 @@ def test_a_40N_pinch_of_one_pp_cup_wall_lifts_the_cup_undamaged():
 @pytest.mark.sim
 @pytest.mark.slow
 def test_a_40N_pinch_of_a_paper_cup_wall_creases_it():
-    """The paper cup's 0.35 mm wall flattened under the pads bends by 0.57 %, past paperboard's 0.38 %
+    """The paper cup's 0.309 mm wall flattened under the pads bends by 0.46 %, past paperboard's 0.38 %
     (the ceiling oracle's grasp of `trial --object paper_cup --seed 11 --mu 0.1`)."""
     cup = next(o for o in load_household50() if o.name == "paper_cup")
     pose = ([0.499742, 0.036338, 0.039], [0.393021, -3e-06, -0.0, -0.919529])
