@@ -224,6 +224,7 @@ def _scene_files(root: Path) -> dict[str, bytes]:
 def compare_loops(ref: str, indices: list[int], seed: int, objects: str, drop_stop: float | None) -> dict:
     """Scenes ``indices`` with git ``ref``'s code and with this checkout's (and with the drop stop):
     CPU s per scene (the scene record's ``cpu_time``, the generator's own clock) and byte equality."""
+    load0 = [round(x, 2) for x in os.getloadavg()]
     tmp = Path(tempfile.mkdtemp(prefix="bench_loop_"))
     code = tmp / "before"
     code.mkdir()
@@ -288,6 +289,7 @@ def compare_loops(ref: str, indices: list[int], seed: int, objects: str, drop_st
         "grasp_files": sum(1 for k in before if k.endswith("_grasps.txt")),
         "grasp_files_identical": labels,
         "trial_success_agreement": statuses,
+        "load_average": {"start": load0, "end": [round(x, 2) for x in os.getloadavg()]},
     }
 
 
@@ -298,8 +300,9 @@ def loop_markdown(r: dict, machine: str, command: str) -> str:
         "",
         f"Command: `{command}`  ",
         f"Machine: {machine}, {time.strftime('%Y-%m-%d')}; CPU seconds of each scene (its record's `cpu_time`), "
-        "every scene in a fresh process, the variants alternately; the machine was shared (load 3 to 5), "
-        "so single scenes vary by 10 to 20 % between runs.",
+        "every scene in a fresh process, the variants alternately; load average (1, 5, 15 min) "
+        f"{r['load_average']['start']} at the start and {r['load_average']['end']} at the end (on a shared "
+        "machine single scenes vary by 10 to 20 % between runs).",
         "",
         f"`before` is git `{r['ref']}`; `after` this checkout; scenes of `--objects {r['objects']} --seed {r['seed']}`"
         " at the default config (128 candidates).",
