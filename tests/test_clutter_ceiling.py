@@ -39,6 +39,11 @@ def test_ceiling_declines_in_clutter_when_no_candidate_verified():
         cell.remove_object("b")
         lone = CeilingPolicy(config=CeilingConfig(budget=2))
         assert lone.propose(None, cell) and "declined" not in (lone.plan_info or {})
+        # the last object of a clutter episode (the protocol hands the policy the episode's history) is still
+        # an attempt of the episode: declined too (the 024_bowl left alone was executed and failed 6 times in
+        # clutter-oracle, ending two episodes by consecutive failures)
+        last = CeilingPolicy(config=CeilingConfig(budget=2, clutter_extended_budget=0))
+        assert last.propose(None, cell, history=[]) == [] and last.plan_info["declined"] is True
     finally:
         cell.close()
 

@@ -174,11 +174,18 @@ def clutter_section(run: Path) -> list[str]:
         "",
         "Every attempt is searched first.  When the search verified a lifting grasp, the protocol executed "
         f"it: {pct(sum(a['status'] == 'success' for a in verified), len(verified))} of those attempts "
-        "succeeded.  When no candidate in the search lifted any object, the oracle still executes its "
-        "most promising candidate and the failure is recorded (the rule of the single-object protocol, "
-        f"kept so that an attempt is never skipped): {pct(sum(a['status'] == 'success' for a in unverified), len(unverified))} "
-        "of those succeeded, and three of them in a row end the episode.  The grasp success rate above "
-        "therefore counts, as VGN's does, every attempt executed.",
+        f"succeeded.  When it verified none, the ceiling declined and the episode ended as nothing graspable "
+        f"({tot.get('declined', 0)} declined attempts; the run's report gives the grasp success both with "
+        "them left out and with each counted as a failure)."
+        + (
+            f"  {len(unverified)} attempts were executed without a verified grasp, "
+            f"{sum(a['status'] == 'success' for a in unverified)} of them successful: the last object of an "
+            "episode, which the ceiling treated as a single-object trial (its best failing candidate executed) "
+            "until it was told the episode's history; a run made since declines those too."
+            if unverified
+            else ""
+        )
+        + "  The grasp success rate above counts, as VGN's does, every attempt executed.",
         "",
         "Objects left on the table when the episodes ended (how many episodes): "
         + (", ".join(f"{k} {v}" for k, v in left.most_common()) or "none")

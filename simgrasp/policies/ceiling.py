@@ -25,7 +25,7 @@ upper bound.
 * In clutter, no success within ``budget``: the search goes on up to
   :attr:`CeilingConfig.clutter_extended_budget` candidates before it gives up.
 * In clutter, nothing verified at all: it declines (returns no grasp; the protocol ends the episode as
-  "nothing graspable").  Executing a grasp its own search saw fail would only record a failure the
+  "nothing graspable"), also for the last object of an episode (``history`` given).  Executing a grasp its own search saw fail would only record a failure the
   physics already showed; what it would have executed and how that verification ended are kept in
   :attr:`CeilingPolicy.plan_info` (``declined_best``), so a report can count it as a failure too.
 * A single object, no success within the budget: the candidate that lifted
@@ -192,6 +192,9 @@ class CeilingPolicy(Policy):
         if not names:
             return []
         clutter = len(cell.active_objects()) > 1
+        # an attempt of a clutter episode (the protocol hands over its history) declines what no candidate
+        # verified even when one object is left: the episode's rule, not the single-object trial's
+        episode = clutter or history is not None
         target = None if clutter else names[0]
         rng = np.random.default_rng(_state_seed(cell, names))
         from simgrasp.policies.candidates import object_hulls  # lazy: see _proposals
@@ -217,7 +220,7 @@ class CeilingPolicy(Policy):
             limit = self.config.budget
             for g in proposals:
                 if info["simulated"] >= limit:
-                    if not (clutter and info["verified_success"] == 0 and limit < self.config.clutter_extended_budget):
+                    if not (episode and info["verified_success"] == 0 and limit < self.config.clutter_extended_budget):
                         break
                     limit = self.config.clutter_extended_budget  # nothing verified yet: search on
                     info["extended"] = True
@@ -255,7 +258,7 @@ class CeilingPolicy(Policy):
             info["disturbance"] = round(best[2], 6) if clutter else None
         elif tried:
             best = max(tried, key=lambda t: float(t[1].extra.get("max_rise", 0.0)))
-            if clutter:
+            if episode:
                 info["declined"] = True
                 info["declined_best"] = {
                     "grasp": best[0].to_dict(),
