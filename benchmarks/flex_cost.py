@@ -83,7 +83,7 @@ def measure(spec, record: dict, rest_steps: int) -> dict:
         "grasp_cpu_s": cpu,
         "grasp_steps": steps,
         "grasp_us_per_step": 1e6 * cpu / max(steps, 1),
-        "status": out.status if hasattr(out, "status") else ("success" if out.success else "failure"),
+        "status": out.status,
     }
 
 

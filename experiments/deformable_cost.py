@@ -40,6 +40,11 @@ def _mean(xs: list[float]) -> float:
     return sum(xs) / len(xs) if xs else float("nan")
 
 
+def _costs(recs: list[dict]) -> tuple[float, float]:
+    """Mean wall time and mean execute time (s) of ``recs``."""
+    return _mean([r["wall_time"] for r in recs]), _mean([r.get("execute_time") or 0.0 for r in recs])
+
+
 def run_rows(name: str) -> tuple[str, list[str]] | None:
     """The section of run ``name``, or None where it is not committed."""
     folder = RESULTS / name
@@ -54,7 +59,7 @@ def run_rows(name: str) -> tuple[str, list[str]] | None:
         by[r["object"]].append(r)
     rigid = [r for r in recs if not deform.get(r["object"], False)]
     soft = [r for r in recs if deform.get(r["object"], False)]
-    rw, re_ = _mean([r["wall_time"] for r in rigid]), _mean([r.get("execute_time") or 0.0 for r in rigid])
+    rw, re_ = _costs(rigid)
     lines = [
         f"## {name}",
         "",
@@ -64,14 +69,14 @@ def run_rows(name: str) -> tuple[str, list[str]] | None:
         "|---|---|---|---|---|---|",
         f"| rigid | {len(rigid)} | {rw:.2f} | 1.00 | {re_:.3f} | 1.00 |",
     ]
-    sw, se = _mean([r["wall_time"] for r in soft]), _mean([r.get("execute_time") or 0.0 for r in soft])
+    sw, se = _costs(soft)
     lines.append(f"| **deformable** | {len(soft)} | {sw:.2f} | **{sw / rw:.2f}** | {se:.3f} | {se / re_:.1f} |")
     for obj in sorted(o for o in by if deform.get(o, False)):
         rs = by[obj]
-        w, e = _mean([r["wall_time"] for r in rs]), _mean([r.get("execute_time") or 0.0 for r in rs])
+        w, e = _costs(rs)
         lines.append(f"| {obj} | {len(rs)} | {w:.2f} | {w / rw:.2f} | {e:.3f} | {e / re_:.1f} |")
     verdict = "within" if sw / rw <= BUDGET else "over"
-    worst = max((_mean([r["wall_time"] for r in by[o]]) / rw, o) for o in by if deform.get(o, False))
+    worst = max((_costs(by[o])[0] / rw, o) for o in by if deform.get(o, False))
     lines += [
         "",
         f"A deformable trial costs {sw / rw:.2f}x a rigid one on average ({verdict} the {BUDGET:g}x budget); "
