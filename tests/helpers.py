@@ -34,9 +34,21 @@ S1 = [
 S1_GEOMETRIC = S1[:2] + ["--policy", "geometric"] + S1[2:]
 
 
+#: Record fields that measure time, not outcome: identical runs differ in them, so comparisons drop them.
+VOLATILE = frozenset({"wall_time", "plan_time", "execute_time", "dump_wall_time", "cpu_time", "timing"})
+
+
 def records(run: str | Path, drop: Collection[str] = ()) -> list[dict]:
-    """The trial records of run folder ``run`` (its ``trials.jsonl``, in file order), less the fields ``drop``."""
-    return [{k: v for k, v in r.items() if k not in drop} for r in read_results(Path(run) / "trials.jsonl").values()]
+    """The records of ``run`` in file order, less the fields ``drop`` (in each record and in each entry of a
+    clutter record's ``attempt_log``).  ``run`` is a run folder (its ``trials.jsonl``) or a results file."""
+    path = Path(run) if Path(run).suffix == ".jsonl" else Path(run) / "trials.jsonl"
+    out = []
+    for r in read_results(path).values():
+        r = {k: v for k, v in r.items() if k not in drop}
+        if "attempt_log" in r:
+            r["attempt_log"] = [{k: v for k, v in a.items() if k not in drop} for a in r["attempt_log"]]
+        out.append(r)
+    return out
 
 
 def clutter_episode(

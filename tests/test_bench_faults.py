@@ -17,6 +17,7 @@ import time
 from pathlib import Path
 
 import pytest
+from helpers import records
 
 from simgrasp.bench.protocols.single import trial_plan
 from simgrasp.cli import main
@@ -123,7 +124,7 @@ def _bench(capsys, policy, *argv):
 
 
 def _records(run):
-    return list(read_results(Path(run) / "trials.jsonl").values())
+    return records(run)
 
 
 @pytest.mark.sim

@@ -9,13 +9,12 @@ import time
 from pathlib import Path
 
 import pytest
+from helpers import VOLATILE, records
 
 from simgrasp.bench.examples import RECORDED
 from simgrasp.bench.protocols.single import trial_plan
 from simgrasp.cli import main
 from simgrasp.runner import read_results
-
-VOLATILE = {"wall_time", "plan_time", "execute_time", "dump_wall_time"}
 
 
 def _bench(*argv, videos="0"):
@@ -25,14 +24,7 @@ def _bench(*argv, videos="0"):
 
 
 def _records(run):
-    out = []
-    for r in read_results(Path(run) / "trials.jsonl").values():
-        r = {k: v for k, v in r.items() if k not in VOLATILE}
-        for a in r.get("attempt_log", []):
-            for k in VOLATILE:
-                a.pop(k, None)
-        out.append(r)
-    return out
+    return records(run, drop=VOLATILE)
 
 
 SINGLE = ["single", "--policy", "oracle", "--set", "primitives", "--trials", "4", "--seed", "3"]

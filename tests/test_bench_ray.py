@@ -12,11 +12,12 @@ import pytest
 
 ray = pytest.importorskip("ray", reason="Ray is not installed (pip install 'simgrasp[ray]')")
 
+from helpers import VOLATILE, records  # noqa: E402
+
 from simgrasp.cli import main  # noqa: E402
-from simgrasp.runner import read_results, run_trials  # noqa: E402
+from simgrasp.runner import run_trials  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
-VOLATILE = {"wall_time", "plan_time", "execute_time", "dump_wall_time", "cpu_time", "timing"}
 
 
 @pytest.fixture(scope="module")
@@ -34,7 +35,7 @@ def local_ray():
 
 
 def _records(path):
-    return [{k: v for k, v in r.items() if k not in VOLATILE} for r in read_results(path).values()]
+    return records(path, drop=VOLATILE)
 
 
 @pytest.mark.sim

@@ -3,11 +3,11 @@ calibration error moving the executed grasp by the stated amount."""
 
 import json
 from dataclasses import replace
-from pathlib import Path
 
 import cv2
 import numpy as np
 import pytest
+from helpers import VOLATILE, records
 
 from simgrasp.camera import CameraModel
 from simgrasp.cli import main
@@ -275,10 +275,7 @@ def test_bad_sensor_flags_give_one_line_errors(flag, words, capsys, tmp_path):
 
 
 def _records(run):
-    from simgrasp.runner import read_results
-
-    vol = {"wall_time", "plan_time", "execute_time"}
-    return [{k: v for k, v in r.items() if k not in vol} for r in read_results(Path(run) / "trials.jsonl").values()]
+    return records(run, drop=VOLATILE)
 
 
 @pytest.mark.sim

@@ -16,13 +16,12 @@ import time
 from pathlib import Path
 
 import pytest
-from helpers import S1_GEOMETRIC, records
+from helpers import S1_GEOMETRIC, VOLATILE, records
 
 from simgrasp.cli import build_parser, main
 from simgrasp.runner import TrialSpec, read_results, run_trials
 
 ROOT = Path(__file__).resolve().parents[1]
-VOLATILE = {"wall_time", "plan_time", "execute_time"}
 
 
 def _records(run):

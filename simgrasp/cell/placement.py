@@ -325,11 +325,7 @@ def dump_clutter(
         t0 = float(cell.data.time)
         still = cell.settle(max_time=0.25, v_tol=SETTLE_V_TOL)
         t_pile += float(cell.data.time) - t0
-        gone = [n for n in names if n not in out and not cell.in_workspace(n)]
-        out += gone
-        if remove_outside:
-            for n in gone:
-                cell.remove_object(n)
+        gone = _take_out_leavers(cell, names, out, remove_outside)
         if still and (not gone or not remove_outside):
             settled_pile = True
             break
@@ -355,6 +351,19 @@ def _poses(cell, names: Sequence[str]) -> dict[str, list[list[float]]]:
     return out
 
 
+def _take_out_leavers(cell, names: Sequence[str], out: list[str], remove_outside: bool) -> list[str]:
+    """The objects of ``names`` that have left the workspace since the last call (appended to ``out``);
+    with ``remove_outside`` they are taken out of the scene, as VGN's ``remove_and_wait`` does.  One home
+    for the rule both the dump's table phase and the packed scene's waits apply."""
+    active = set(cell.active_objects())
+    gone = [n for n in names if n not in out and n in active and not cell.in_workspace(n)]
+    out += gone
+    if remove_outside:
+        for n in gone:
+            cell.remove_object(n)
+    return gone
+
+
 def _remove_and_wait(cell, names: Sequence[str], out: list[str], remove_outside: bool) -> tuple[bool, float]:
     """VGN's ``remove_and_wait``: wait for rest (at most :data:`REST_TIMEOUT`), take out the objects that left
     the workspace (appended to ``out``), and wait again while that removed any."""
@@ -362,11 +371,7 @@ def _remove_and_wait(cell, names: Sequence[str], out: list[str], remove_outside:
     while True:
         ok, t = _settle_timed(cell, REST_TIMEOUT)
         t_all += t
-        gone = [n for n in names if n not in out and n in cell.active_objects() and not cell.in_workspace(n)]
-        out += gone
-        if remove_outside:
-            for n in gone:
-                cell.remove_object(n)
+        gone = _take_out_leavers(cell, names, out, remove_outside)
         if not gone or not remove_outside:
             return ok, t_all
 
