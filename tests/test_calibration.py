@@ -59,6 +59,22 @@ def test_every_deformable_has_a_calibration_measured_against_its_current_card():
         assert len(depths) == 2 or name == "026_sponge", name
 
 
+def test_a_body_fitted_at_one_yaw_is_also_measured_beyond_it_and_meets_its_card_there():
+    """026_sponge: the default hand opens around it at one yaw and one bench height, so its fit repeats one test;
+    calibrate.py squeezes it again over the yaws the widest hand shipped can open around it, at that height and
+    at the lowest TCP (where its grasps are executed), and each stays in the band."""
+    entries = _doc()["objects"]
+    one_yaw = {n for n, e in entries.items() if len({round(t["yaw_deg"], 6) for t in e["tests"]}) == 1}
+    assert one_yaw == {n for n, e in entries.items() if "beyond_one_yaw" in e} == {"026_sponge"}
+    for name in one_yaw:
+        e = entries[name]
+        tests = e["beyond_one_yaw"]
+        assert len({round(t["yaw_deg"], 6) for t in tests}) == cal.N_YAWS, name
+        assert len({round(t["depth"], 6) for t in tests}) == 2, name
+        for t in tests:
+            assert t["stiffness"] == pytest.approx(e["card_stiffness"], rel=CALIBRATE.BAND), (name, t)
+
+
 def test_every_deformable_meets_its_card_within_the_band_at_every_yaw_and_height():
     entries = _doc()["objects"]
     out = {name for name, e in entries.items() if not CALIBRATE.in_band(e)}

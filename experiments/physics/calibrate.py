@@ -118,6 +118,38 @@ def _median_k(tests) -> float | None:
     return float(np.median(ks)) if ks else None
 
 
+def beyond_one_yaw(obj, top: float) -> list[dict]:
+    """Tests of a body the default hand opens around at one yaw only (all its fit's tests at one yaw: 026_sponge,
+    78.9 mm across its scan in an 80 mm stroke), so that its flex is seen at more than one yaw and height.
+
+    Yaws: :data:`simgrasp.datagen.calibration.N_YAWS` over the contiguous range around its narrowest direction
+    where its whole extent fits the widest hand shipped (its opening, no clearance: the range some hand can
+    grasp it over), on a bench opening that far plus the clearance on both sides.  Heights: the bench's deepest
+    (its fit's) and the lowest TCP itself, at which every grasp on a body this low is executed (the oracle plans
+    no lower, an image grasp is raised to it).  Not part of the fit: reported beside it.
+    """
+    from simgrasp import embodiments
+    from simgrasp.objects.mjcf import object_vertices
+
+    hand = default_hand()
+    widest = max(embodiments.get(n).hand.max_width for n in embodiments.names())
+    v = object_vertices(obj)
+    _, normal, _ = cal.narrowest_xy(v)
+    base = float(np.arctan2(normal[1], normal[0]))
+    offs = np.deg2rad(np.arange(-90.0, 90.0, 1.0))
+    fits = [float(np.ptp(v[:, :2] @ [np.cos(base + o), np.sin(base + o)])) <= widest for o in offs]
+    lo = hi = 90
+    while lo > 0 and fits[lo - 1]:
+        lo -= 1
+    while hi < len(offs) - 1 and fits[hi + 1]:
+        hi += 1
+    yaws = [base + float(o) for o in np.linspace(offs[lo], offs[hi], cal.N_YAWS)]
+    height = float(np.ptp(v[:, 2]))
+    depths = [cal.depths_for(obj, hand.min_tcp_height, hand.pad_height)[-1], height - hand.min_tcp_height]
+    stroke = widest + 2 * cal.CLEARANCE
+    return [cal.squeeze(obj, y, dep, top, stroke).summary() for dep in depths for y in yaws]
+
+
 def calibrate(obj, progress, start: float = 1.0) -> dict:
     """Measure ``obj``'s factor (module doc), from ``start`` (the factor of its last calibration, where it has one:
     the measurement converges to the same factor from any start, in fewer rounds from a near one)."""
@@ -159,8 +191,10 @@ def calibrate(obj, progress, start: float = 1.0) -> dict:
         s["compression_at_default_force"] = round(float(x[at[0]]), 6) if len(at) else None
         rows.append(s)
     form = form_of(obj.name)
+    one_yaw = len({round(t.yaw_deg, 6) for t in tests}) == 1
     return {
         "young_factor": round(factor, 6),
+        **({"beyond_one_yaw": beyond_one_yaw(_with_factor(obj, factor), top)} if one_yaw else {}),
         **({} if form == flexcal.DEFAULT_FORM else {"flex_form": form.to_dict(), "form_reason": FORMS[obj.name][1]}),
         "card_stiffness": card_k,
         "card_yield_strain": obj.material.yield_strain,
@@ -233,6 +267,27 @@ def report(doc: dict) -> str:
             )
             + f" | {'yes' if ok else 'NO'} |"
         )
+    beyond = [(n, e) for n, e in doc["objects"].items() if "beyond_one_yaw" in e]
+    if beyond:
+        lines += [
+            "",
+            "Bodies the default hand opens around at one yaw only, so that their fit above is one yaw and one "
+            "height repeated: squeezed again at their factor (not refitted) over the yaws where the widest hand "
+            "shipped opens around them, at the fit's height and at the lowest TCP, where every grasp on a body "
+            "this low is executed (`beyond_one_yaw` in calibrate.py).",
+            "",
+            "| object | yaw (deg) | depth (mm) | measured k (N/m) | k ratio | in band |",
+            "|---|---|---|---|---|---|",
+        ]
+        for name, e in beyond:
+            for t in e["beyond_one_yaw"]:
+                k = t["stiffness"]
+                r = None if k is None else k / e["card_stiffness"]
+                ok = r is not None and abs(r - 1.0) <= BAND
+                lines.append(
+                    f"| {name} | {round(t['yaw_deg']):d} | {t['depth'] * 1e3:.1f} | {'' if k is None else f'{k:.0f}'} | "
+                    f"{'' if r is None else f'{r:.2f}'} | {'yes' if ok else 'NO'} |"
+                )
     reasons = [(n, e["form_reason"]) for n, e in doc["objects"].items() if "form_reason" in e]
     if reasons:
         lines += ["", "Flex forms other than the default (1 x 1 x 2 cells, the base pinned), and why:", ""]
