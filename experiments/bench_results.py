@@ -83,6 +83,13 @@ def export(run: Path, dest: Path) -> None:
 
 def write_index(results: Path) -> Path:
     """experiments/results/bench.md: one line per exported benchmark run, from its own files."""
+    out = results / "bench.md"
+    out.write_text(index_text(results))
+    return out
+
+
+def index_text(results: Path) -> str:
+    """The text of :func:`write_index`'s bench.md for the runs exported under ``results``."""
     from simgrasp.bench.report import headline
 
     lines = [
@@ -107,9 +114,7 @@ def write_index(results: Path) -> Path:
         commit = json.loads((d / "config.json").read_text())["provenance"].get("git_commit") or "?"
         commit = commit[:12] + ("-dirty" if commit.endswith("-dirty") else "")
         lines.append(f"| [{name}]({name}/report.md) | {headline(s)} | `{commit}` | {cmd} |")
-    out = results / "bench.md"
-    out.write_text("\n".join(lines) + "\n")
-    return out
+    return "\n".join(lines) + "\n"
 
 
 def main() -> int:

@@ -40,3 +40,11 @@ def test_the_width_correlation_cell_shows_both_correlations_or_nothing(experimen
     assert rr._width_r({"width_correlation": {"r_trials": 0.4087, "r_line": 0.4206}}) == "0.41 / 0.42"
     assert rr._width_r({"width_correlation": {"r_trials": None, "r_line": -0.0152}}) == "- / -0.02"
     assert rr._width_r({}) == ""  # a summary made before the correlation was computed
+
+
+def test_the_committed_results_index_is_the_one_the_committed_runs_make(experiment):
+    """experiments/results/bench.md lists each exported run's own headline and commit: a run copied in without
+    regenerating it leaves a stale index (bench_results.py writes it after each export)."""
+    br = experiment("bench_results")
+    results = br.ROOT / "experiments" / "results"
+    assert (results / "bench.md").read_text() == br.index_text(results)
