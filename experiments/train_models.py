@@ -4,7 +4,7 @@
     python experiments/train_models.py [--data data/sim2k] [--only NAME,...] [--split object|image|both]
     python experiments/train_models.py --install      # copy finished runs' best.pt into models/, remove their state
 
-Each model trains in ``RUNS/SPLIT/NAME`` (``--runs``, default ``runs/train/v2``) with ``simgrasp train``'s
+Each model trains in ``RUNS/SPLIT/NAME`` (``--runs``, default ``training/v2``, a folder git tracks) with ``simgrasp train``'s
 defaults (the recipe: a budget of 100 k presentations, balanced region losses, width in units of the
 hand's 80 mm opening, best.pt chosen on validation width-aware accuracy; precision ``auto``: bf16 where
 the CPU has it natively, fp32 channels-last elsewhere, recorded in the checkpoint).  A run folder is its
@@ -52,7 +52,10 @@ MODELS = [
 #: The image-wise twins the paper's table 2 needs (models/iw/), trained after every object-wise model.
 IW_MODELS = ["edinet_rgbd", "edinet_rgb", "edinet_d", "ggcnn", "grconvnet"]
 SEED = 0
-RUNS = ROOT / "runs" / "train" / "v2"
+#: Unfinished runs' resumable state lives in a tracked folder, so that a stop commits it (a few MB a run:
+#: ``last.pt``, ``best.pt``, config and curve) and another machine continues it from a clone; ``--install``
+#: removes a run's folder once its model is in models/ (issue 32).
+RUNS = ROOT / "training" / "v2"
 MODELS_DIR = ROOT / "models"
 
 
@@ -258,7 +261,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--split", choices=["object", "image", "both"], default="both")
     ap.add_argument("--install", action="store_true", help="copy finished runs' best.pt into models/")
     ap.add_argument("--list", "--dry-run", dest="list", action="store_true", help="print the plan; train nothing")
-    ap.add_argument("--runs", type=Path, default=RUNS, help="folder of the run folders (default runs/train/v2)")
+    ap.add_argument("--runs", type=Path, default=RUNS, help="folder of the run folders (default training/v2)")
     ap.add_argument("--models", type=Path, default=MODELS_DIR, help="where --install puts checkpoints (models/)")
     ap.add_argument("--samples", type=int, default=None, help="sample budget of every run (default: the recipe's)")
     ap.add_argument("--size", type=int, default=None, help="network input, px (default: the recipe's)")
