@@ -133,21 +133,11 @@ def beyond_one_yaw(obj, top: float) -> list[dict]:
 
     hand = default_hand()
     widest = max(embodiments.get(n).hand.max_width for n in embodiments.names())
-    v = object_vertices(obj)
-    _, normal, _ = cal.narrowest_xy(v)
-    base = float(np.arctan2(normal[1], normal[0]))
-    offs = np.deg2rad(np.arange(-90.0, 90.0, 1.0))
-    fits = [float(np.ptp(v[:, :2] @ [np.cos(base + o), np.sin(base + o)])) <= widest for o in offs]
-    lo = hi = 90
-    while lo > 0 and fits[lo - 1]:
-        lo -= 1
-    while hi < len(offs) - 1 and fits[hi + 1]:
-        hi += 1
-    yaws = [base + float(o) for o in np.linspace(offs[lo], offs[hi], cal.N_YAWS)]
-    height = float(np.ptp(v[:, 2]))
-    depths = [cal.depths_for(obj, hand.min_tcp_height, hand.pad_height)[-1], height - hand.min_tcp_height]
+    # yaws_for keeps the clearance inside the stroke it is given: a bench that much wider fits ``widest``
     stroke = widest + 2 * cal.CLEARANCE
-    return [cal.squeeze(obj, y, dep, top, stroke).summary() for dep in depths for y in yaws]
+    height = float(np.ptp(object_vertices(obj)[:, 2]))
+    depths = [cal.depths_for(obj, hand.min_tcp_height, hand.pad_height)[-1], height - hand.min_tcp_height]
+    return [cal.squeeze(obj, y, dep, top, stroke).summary() for dep in depths for y in cal.yaws_for(obj, stroke)]
 
 
 def calibrate(obj, progress, start: float = 1.0) -> dict:
