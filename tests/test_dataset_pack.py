@@ -195,3 +195,49 @@ def test_a_partial_pack_resumes_on_a_new_machine_to_the_whole_dataset(dataset, t
     assert main([*argv, "--workers", "1", "--candidates", "4", "--no-progress"]) == 0
     want = {k: v for k, v in _hashes(dataset).items() if "/" in k}  # every scene's files
     assert {k: v for k, v in _hashes(back).items() if "/" in k} == want
+
+
+@pytest.mark.sim
+@pytest.mark.slow
+def test_a_scene_remade_otherwise_is_an_error_naming_it_and_nothing_of_its_shard_is_written(
+    dataset, packed, tmp_path, capsys
+):
+    """Another machine's OpenCV or numpy could remake a PNG, TIFF or noisy depth other than it was packed: the
+    digest each scene was packed with makes that loud (here a digest stands for the other machine)."""
+    pk = tmp_path / "pk"
+    shutil.copytree(packed[0], pk)
+    pm = json.loads((pk / PACK_MANIFEST).read_text())
+    assert pm["packed_with"]["opencv"] and pm["packed_with"]["numpy"]
+    for info in pm["shards"].values():  # every packed scene has its digest
+        assert sorted(info["scene_sha256"]) == sorted(str(i) for i in info["scenes"])
+    assert unpack(packed[0], tmp_path / "ok").checked == N
+    pm["shards"]["shard-00001.tar.xz"]["scene_sha256"]["2"] = "0" * 64
+    (pk / PACK_MANIFEST).write_text(json.dumps(pm))
+    out = tmp_path / "back"
+    capsys.readouterr()
+    assert main(["dataset", "unpack", str(pk), str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "shard-00001.tar.xz" in err and "scene 000002" in err and "--accept-remade" in err
+    assert len(err.splitlines()) == 1
+    assert len(list(out.glob("*/*_scene.json"))) == SHARD  # the first shard in place, nothing of the second
+    assert not list(out.glob("*/000002_*")) and not (out / MANIFEST_NAME).exists()
+    assert main(["dataset", "unpack", str(pk), str(out), "--accept-remade"]) == 0
+    assert "warning: 1 scenes written other than packed" in capsys.readouterr().out
+    assert _hashes(out) == _hashes(dataset)  # (here the bytes are the same: only the recorded digest was not)
+
+
+@pytest.mark.sim
+@pytest.mark.slow
+def test_a_pack_from_before_the_digests_gets_them_from_its_dataset_without_rewriting_a_shard(dataset, packed, tmp_path):
+    pk = tmp_path / "pk"
+    shutil.copytree(packed[0], pk)
+    pm = json.loads((pk / PACK_MANIFEST).read_text())
+    want = {n: s.pop("scene_sha256") for n, s in pm["shards"].items()}
+    (pk / PACK_MANIFEST).write_text(json.dumps(pm))
+    assert unpack(pk, tmp_path / "old").checked == 0  # an old pack unpacks as before, unchecked
+    res = pack(dataset, pk, shard_scenes=SHARD)
+    assert res.shards_written == 0
+    got = json.loads((pk / PACK_MANIFEST).read_text())["shards"]
+    assert {n: s["scene_sha256"] for n, s in got.items()} == want
+    for name in want:
+        assert (pk / name).read_bytes() == (packed[0] / name).read_bytes()

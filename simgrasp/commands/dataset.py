@@ -126,6 +126,12 @@ def register(subparsers) -> None:
     )
     up.add_argument("pack", metavar="PACK", help="pack folder (with pack.json)")
     up.add_argument("out", help="dataset folder to write (new, or one this pack was being unpacked into)")
+    up.add_argument(
+        "--accept-remade",
+        action="store_true",
+        help="write scenes that this machine's OpenCV/numpy remake other than they were packed (listed); "
+        "without it such a scene is an error and nothing of its shard is written",
+    )
     up.set_defaults(func=run_unpack)
     p.set_defaults(func=lambda args: p.print_help() or 2)
 
@@ -203,6 +209,12 @@ def run_pack(args: argparse.Namespace) -> int:
 def run_unpack(args: argparse.Namespace) -> int:
     from simgrasp.datagen.pack import unpack
 
-    res = unpack(args.pack, args.out, progress=print)
-    print(f"{res.out}: {res.scenes} scenes ({res.shards_unpacked} of {res.shards_total} shards unpacked now)")
+    res = unpack(args.pack, args.out, progress=print, accept_remade=args.accept_remade)
+    print(
+        f"{res.out}: {res.scenes} scenes ({res.shards_unpacked} of {res.shards_total} shards unpacked now, "
+        f"{res.checked} scenes checked byte for byte against the pack)"
+    )
+    if res.remade:
+        shown = ", ".join(f"{i:06d}" for i in res.remade[:10]) + (" ..." if len(res.remade) > 10 else "")
+        print(f"warning: {len(res.remade)} scenes written other than packed (--accept-remade): {shown}")
     return 0

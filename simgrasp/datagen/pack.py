@@ -25,6 +25,16 @@ the same command continues; a shard is written only once all its scenes are (or 
 complete), so a dataset still being generated packs as far as it has got.  Unpacking checks every
 shard's hash before using it, records the shards it has put in place (``.unpack.json`` in the
 dataset folder, removed at the end) and writes ``manifest.json`` last, so it resumes too.
+
+The remade files depend on the unpacking machine's libraries: the PNG and TIFF bytes on its OpenCV
+build (libpng, libtiff, zlib), the noisy depth on its numpy and OpenCV arithmetic.  So ``pack.json``
+keeps, per shard, a digest of each scene's files as they were packed (:func:`scene_digest`) and the
+library versions that packed them, and unpacking compares every scene it remakes: a scene that comes
+back other than it went in is an error naming the scene and both machines' versions, with nothing of
+its shard written, never a dataset that is silently not the one packed (``accept_remade`` writes it
+anyway and lists those scenes).  Measured on the project's AVX-512 machine with numpy's and OpenCV's
+AVX-512 and AVX2 code paths switched off (``NPY_DISABLE_CPU_FEATURES``, ``OPENCV_CPU_DISABLE``):
+the first shard unpacks byte-identical at each level (docs/training.md).
 """
 
 from __future__ import annotations
@@ -75,6 +85,19 @@ PLANES_SUFFIX = "_perfect_depth.planes"
 UNPACK_STATE = ".unpack.json"
 _UNPACK_TMP = ".unpack-partial"
 _SCENE_FILE = re.compile(r"^(\d{6})" + re.escape(SCENE_SUFFIX) + "$")
+
+
+def scene_digest(files: dict[str, bytes]) -> str:
+    """SHA-256 over one scene's files (relative name and content hash, in name order), as ``pack.json`` keeps it."""
+    h = hashlib.sha256()
+    for name in sorted(files):
+        h.update(f"{name}\t{_sha256(files[name])}\n".encode())
+    return h.hexdigest()
+
+
+def _libraries() -> dict[str, str]:
+    """The versions of what remakes an unpacked scene's bytes (recorded by pack, named by unpack's errors)."""
+    return {"opencv": str(cv2.__version__), "numpy": str(np.__version__)}
 
 
 def _sha256(data: bytes) -> str:
@@ -350,18 +373,28 @@ def pack(
             have = [i for i in indices if i in found]
             prev = shards.get(name)
             if prev is not None and prev["scenes"] == have and _file_sha(out / name) == prev["sha256"]:
+                if "scene_sha256" not in prev:  # packed before the digests were kept: they come from the dataset
+                    prev["scene_sha256"] = {str(i): _digest_of(data, found[i]) for i in have}
+                    _write_pack_manifest(pm_path, head, shards, n_shards, False, None)
                 continue  # finished by an earlier run
             if len(have) < len(indices) and not complete:
                 continue  # scenes still being generated: packed by a later run
-            members, raw = {}, 0
+            members, raw, digests = {}, 0, {}
             for i in have:
                 files = {p.relative_to(data).as_posix(): p.read_bytes() for p in found[i]}
                 stored, r = _pack_scene(cfg, i, files, tmp)
                 members.update(stored)
                 raw += r
+                digests[str(i)] = scene_digest(files)
             blob = _tar(members)
             _write_atomic(out / name, blob)
-            shards[name] = {"scenes": have, "bytes": len(blob), "sha256": _sha256(blob), "stored_raw": raw}
+            shards[name] = {
+                "scenes": have,
+                "bytes": len(blob),
+                "sha256": _sha256(blob),
+                "stored_raw": raw,
+                "scene_sha256": digests,
+            }
             _write_pack_manifest(pm_path, head, shards, n_shards, False, None)  # complete once meta is in
             written += 1
             if progress is not None:
@@ -391,6 +424,10 @@ def pack(
     )
 
 
+def _digest_of(data: Path, paths: list[Path]) -> str:
+    return scene_digest({p.relative_to(data).as_posix(): p.read_bytes() for p in paths})
+
+
 def _file_sha(path: Path) -> str | None:
     return _sha256(path.read_bytes()) if path.is_file() else None
 
@@ -405,6 +442,7 @@ def _write_pack_manifest(
         "scenes": sum(len(s["scenes"]) for s in shards.values()),
         "bytes": sum(s["bytes"] for s in shards.values()) + (meta["bytes"] if meta else 0),
         "stored_raw": sum(s["stored_raw"] for s in shards.values()),
+        "packed_with": _libraries(),
         "meta": meta,
         "shards": dict(sorted(shards.items())),
     }
@@ -431,10 +469,23 @@ class UnpackResult:
     shards_unpacked: int
     shards_total: int
     scenes: int
+    #: Scenes written although they came back other than packed (``accept_remade``), by index.
+    remade: list[int]
+    #: Scenes checked against their packed digest (a pack from before the digests has none).
+    checked: int
 
 
-def unpack(pack_dir: str | Path, out: str | Path, progress: Callable[[str], None] | None = None) -> UnpackResult:
-    """Unpack (or continue unpacking) the pack in ``pack_dir`` into dataset folder ``out``."""
+def unpack(
+    pack_dir: str | Path,
+    out: str | Path,
+    progress: Callable[[str], None] | None = None,
+    accept_remade: bool = False,
+) -> UnpackResult:
+    """Unpack (or continue unpacking) the pack in ``pack_dir`` into dataset folder ``out``.
+
+    Each remade scene is compared with the digest it was packed with (module doc); one that differs
+    raises :class:`SimgraspError` before its shard is written, unless ``accept_remade``.
+    """
     pack_dir, out = Path(pack_dir), Path(out)
     pm_path = pack_dir / PACK_MANIFEST
     pm = _check_pack_manifest(_read_json(pm_path, "dataset pack"), pm_path)
@@ -457,18 +508,36 @@ def unpack(pack_dir: str | Path, out: str | Path, progress: Callable[[str], None
     out.mkdir(parents=True, exist_ok=True)
     _write_atomic(state_path, json.dumps(state).encode())
     tmp = out / _UNPACK_TMP
-    n = 0
+    n, checked, remade = 0, 0, []
     try:
         for name, info in sorted(shards.items()):
             if name in state["done"]:
                 continue
             members = _verified(pack_dir / name, info["sha256"])
+            digests = info.get("scene_sha256") or {}
             files: dict[str, bytes] = {}
+            differ = []
             for i in info["scenes"]:
                 sid = f"{int(i):06d}_"
                 mine = {k: v for k, v in members.items() if Path(k).name.startswith(sid)}
                 tmp.mkdir(exist_ok=True)
-                files.update(_unpack_scene(cfg, int(i), mine, tmp))
+                scene = _unpack_scene(cfg, int(i), mine, tmp)
+                if str(i) in digests:
+                    checked += 1
+                    if scene_digest(scene) != digests[str(i)]:
+                        differ.append(int(i))
+                files.update(scene)
+            if differ and not accept_remade:
+                raise SimgraspError(
+                    f"{pack_dir / name}: {len(differ)} of {len(info['scenes'])} scenes unpack to other bytes than "
+                    f"were packed (first: scene {differ[0]:06d}): this machine remakes their PNG, TIFF or noisy "
+                    f"depth with {_versions(_libraries())}, the pack was made with "
+                    f"{_versions(pm.get('packed_with') or {})}. Nothing of this shard was written; install "
+                    f"those versions and run the same command again, or pass --accept-remade to write them "
+                    f"anyway (their RGB pixels and perfect depth are exact by construction, their noisy depth "
+                    f"is drawn again on this machine)"
+                )
+            remade += differ
             _place(out, files, tmp)
             state["done"].append(name)
             _write_atomic(state_path, json.dumps(state).encode())
@@ -479,7 +548,18 @@ def unpack(pack_dir: str | Path, out: str | Path, progress: Callable[[str], None
         state_path.unlink()
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
-    return UnpackResult(out=out, shards_unpacked=n, shards_total=len(shards), scenes=int(pm.get("scenes", 0)))
+    return UnpackResult(
+        out=out,
+        shards_unpacked=n,
+        shards_total=len(shards),
+        scenes=int(pm.get("scenes", 0)),
+        remade=remade,
+        checked=checked,
+    )
+
+
+def _versions(libs: dict) -> str:
+    return ", ".join(f"{k} {v}" for k, v in sorted(libs.items())) or "unrecorded library versions"
 
 
 def _verified(path: Path, sha: str) -> dict[str, bytes]:
