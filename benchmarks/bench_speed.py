@@ -31,6 +31,12 @@ differ too: this compares the cost of running each commit's default benchmark, n
     python benchmarks/bench_speed.py --only single --trials 100 --no-films --tag cpu   # -> bench_speed-cpu.*
     python benchmarks/bench_speed.py --only default clutter_oracle floor --trials 20 --episodes 1 --n-objects 5 \
         --floor-trials 3 --tag small
+    python benchmarks/bench_speed.py --only default floor --merge --tag full   # some jobs now, the rest later:
+    python benchmarks/bench_speed.py --only clutter_oracle --merge --tag full  # one report, each row dated
+
+``--merge`` measures the ``--only`` jobs and puts their rows into the existing .json, keeping the others:
+a full-size measurement split over sessions (the clutter part alone is about 1.7 h of both cores).  Each
+row records its own date, commit, load and command line, and the report shows them.
 """
 
 from __future__ import annotations
@@ -176,6 +182,8 @@ def measure(a: argparse.Namespace) -> dict:
     }
     out = Path(tempfile.mkdtemp(prefix="simgrasp-speed-"))
     only = a.only or list(TARGETS)
+    # each row's own conditions, so rows measured by separate invocations (--merge) keep theirs
+    stamp = {"measured": res["date"], "commit": res["new"], "argv": res["argv"], "cpu": _cpu()}
     for name, argv in jobs.items():
         if name not in only:
             continue
@@ -193,7 +201,7 @@ def measure(a: argparse.Namespace) -> dict:
                     f"{name:8s} {side}: {r['wall_s']:7.1f} s, {r['cpu_s']:.1f} CPU s  load {r['load_before']}",
                     flush=True,
                 )
-            res["runs"][name] = row
+            res["runs"][name] = {**row, **stamp}
             continue
         for side, tree in (("old", base), ("new", ROOT)):
             films_flag = side == "new" or a.baseline_films
@@ -216,7 +224,7 @@ def measure(a: argparse.Namespace) -> dict:
             print(f"{name:8s} new, default report films: {r['wall_s']:7.1f} s", flush=True)
         res["runs"][name] = row
     if "floor" in only:
-        res["runs"]["floor"] = floor(a.floor_trials)
+        res["runs"]["floor"] = {**floor(a.floor_trials), **stamp}
         print(f"floor: x{res['runs']['floor']['ratio']:.2f} over {a.floor_trials} trials", flush=True)
     shutil.rmtree(out, ignore_errors=True)
     return res
@@ -249,6 +257,38 @@ def floor(trials: int) -> dict:
     }
 
 
+def merge(kept: dict, res: dict) -> dict:
+    """``res`` (this invocation's measurement) with the rows of ``kept`` (the .json so far) it did not measure."""
+    runs = dict(res["runs"])
+    for name, row in kept.get("runs", {}).items():
+        if name not in runs:
+            # a row from an invocation before rows were stamped carries its file's date and command
+            stamp = {"measured": kept.get("date"), "commit": kept.get("new"), "argv": kept.get("argv")}
+            runs[name] = row if "measured" in row else {**row, **stamp}
+    return {
+        **res,
+        "runs": {k: runs[k] for k in TARGETS if k in runs},
+        "argv": "several invocations of benchmarks/bench_speed.py --merge (each row names its own)",
+        "sizes": {},
+    }
+
+
+def _cpu() -> str:
+    """This machine's cores and vector instruction set (rows merged from other sessions may be other machines)."""
+    sys.path.insert(0, str(ROOT))
+    from simgrasp.runner.cpu import cpu_isa
+
+    return f"{os.cpu_count()} CPUs, {cpu_isa()}"
+
+
+def _stamp(row: dict) -> str:
+    """A row's own measurement (date, commit, command line), where it was merged from another invocation."""
+    if "measured" not in row:
+        return ""
+    cpu = f" on {row['cpu']}" if row.get("cpu") else ""
+    return f"; measured {row['measured']}{cpu} at `{row['commit']}` by `{row['argv']}`"
+
+
 def report(res: dict) -> str:
     m = res["machine"]
     rows = []
@@ -261,7 +301,7 @@ def report(res: dict) -> str:
                 f"| floor | `{row['command']}`, {row['trials']} trials run again in one process | "
                 f"floor {row['floor_per_trial']:.2f} CPU s | {row['cpu_per_trial']:.2f} CPU s | {row['ratio']:.2f} | "
                 f"{op} {target} | {'yes' if met else 'NO'} | {row['load']} | x floor: CPU s of a trial over its "
-                "own steps rolled out in C (`benchmarks/bench_floor.py`) |"
+                f"own steps rolled out in C (`benchmarks/bench_floor.py`){_stamp(row)} |"
             )
             continue
         old, new = row["old"], row["new"]
@@ -283,7 +323,7 @@ def report(res: dict) -> str:
             met = ratio <= target
             rows34.append(
                 f"| {name} | `{new['command']}` | {cells} | {ratio:.2f} | {op} {target} | {'yes' if met else 'NO'} | "
-                f"{old['load_before']} / {new['load_before']} | {detail} |"
+                f"{old['load_before']} / {new['load_before']} | {detail}{_stamp(row)} |"
             )
             continue
         if name == "dataset":
@@ -389,6 +429,11 @@ def main() -> None:
     ap.add_argument("--no-write", action="store_true", help="print only, do not write bench_speed.{json,md}")
     ap.add_argument("--report", action="store_true", help="only regenerate bench_speed.md from bench_speed.json")
     ap.add_argument("--tag", default="", help="write bench_speed-TAG.{json,md} instead (a smaller extra measurement)")
+    ap.add_argument(
+        "--merge",
+        action="store_true",
+        help="put the --only jobs' rows into the existing .json (the others kept, each row with its own date)",
+    )
     a = ap.parse_args()
     stem = "bench_speed" + (f"-{a.tag}" if a.tag else "")
     JSON, MD = BENCH / f"{stem}.json", BENCH / f"{stem}.md"
@@ -396,6 +441,8 @@ def main() -> None:
         res = json.loads(JSON.read_text())
     else:
         res = measure(a)
+        if a.merge and JSON.is_file():
+            res = merge(json.loads(JSON.read_text()), res)
         if not a.no_write:
             JSON.write_text(json.dumps(res, indent=1) + "\n")
     md = report(res)

@@ -271,6 +271,13 @@ def main(argv: list[str] | None = None) -> int:
         default="auto",
         help="simgrasp train's --precision for every run (default auto: bf16 where the CPU has it natively)",
     )
+    ap.add_argument(
+        "--threads",
+        type=int,
+        default=None,
+        help="simgrasp train's --threads for every run (default: its own, 2); for two queues side by side over "
+        "disjoint --only lists (docs/training.md)",
+    )
     ap.add_argument("--time-steps", type=int, default=3, help="steps timed a model for --list (default 3)")
     args = ap.parse_args(argv)
     only = set(args.only.split(",")) if args.only else None
@@ -298,6 +305,7 @@ def main(argv: list[str] | None = None) -> int:
         *(["--precision", args.precision] if args.precision != "auto" else []),
         *(["--samples", str(args.samples)] if args.samples else []),
         *(["--size", str(args.size)] if args.size else []),
+        *(["--threads", str(args.threads)] if args.threads else []),
     ]
     for item in items:
         state, _ = status(item, manifest, args.samples)
