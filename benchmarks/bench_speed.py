@@ -349,6 +349,7 @@ def report(res: dict) -> str:
                 )
             if "new_with_films" in row:
                 detail += f"; new with its default report films: {row['new_with_films']['wall_s']:.0f} s"
+        detail += _stamp(row)
         met = ratio <= target if op == "<=" else ratio >= target
         rows.append(
             f"| {name} | `{new['command']}` | {old['wall_s']:.0f} s | {new['wall_s']:.0f} s | "
@@ -365,8 +366,12 @@ def report(res: dict) -> str:
             "them by default). The physics of the commits since then may differ too (besides the speed-ups "
             "validated in benchmarks/speedups/), so outcomes may differ: this compares the cost of each "
             "commit's default job. On a loaded machine compare CPU seconds, not wall time. Sizes: "
-            + ", ".join(f"{k} {v}" for k, v in (res.get("sizes") or {}).items() if v is not None)
-            + " (unset: the protocol's default).",
+            + (
+                ", ".join(f"{k} {v}" for k, v in (res.get("sizes") or {}).items() if v is not None)
+                + " (unset: the protocol's default)."
+                if res.get("sizes")
+                else "each row's command line (none given: the protocol's default)."
+            ),
             "",
             "| job | command (new) | old | new | ratio | target | met | load old / new | notes |",
             "|---|---|---|---|---|---|---|---|---|",
@@ -388,7 +393,12 @@ def report(res: dict) -> str:
             *(
                 [
                     f"Old: commit `{res['old']}` (run from a git worktree with PYTHONPATH pointing at it); new: "
-                    f"`{res['new']}`. Runs alternate old, new, protocol after protocol. The machine is shared with "
+                    + (
+                        "the commit each row's notes name"
+                        if any("measured" in r for r in res["runs"].values())
+                        else f"`{res['new']}`"
+                    )
+                    + ". Runs alternate old, new, protocol after protocol. The machine is shared with "
                     "other jobs: the load average (1 min) before each run is in the table; CPU time = user + system "
                     "seconds of the command and its worker processes. "
                     + res.get("physics_note", PHYSICS_NOTE)
