@@ -31,8 +31,8 @@ differ too: this compares the cost of running each commit's default benchmark, n
     python benchmarks/bench_speed.py --only single --trials 100 --no-films --tag cpu   # -> bench_speed-cpu.*
     python benchmarks/bench_speed.py --only default clutter_oracle floor --trials 20 --episodes 1 --n-objects 5 \
         --floor-trials 3 --tag small
-    python benchmarks/bench_speed.py --only default floor --merge --tag full   # some jobs now, the rest later:
-    python benchmarks/bench_speed.py --only clutter_oracle --merge --tag full  # one report, each row dated
+    python benchmarks/bench_speed.py --only default floor --merge   # some jobs now, the rest later:
+    python benchmarks/bench_speed.py --only clutter_oracle --merge  # one report, each row dated
 
 ``--merge`` measures the ``--only`` jobs and puts their rows into the existing .json, keeping the others:
 a full-size measurement split over sessions (the clutter part alone is about 1.7 h of both cores).  Each
@@ -222,7 +222,7 @@ def measure(a: argparse.Namespace) -> dict:
             r = timed(ROOT, argv + SAME_OBJECTS, out / f"{name}-new-films")
             row["new_with_films"] = r
             print(f"{name:8s} new, default report films: {r['wall_s']:7.1f} s", flush=True)
-        res["runs"][name] = row
+        res["runs"][name] = {**row, **stamp}
     if "floor" in only:
         res["runs"]["floor"] = {**floor(a.floor_trials), **stamp}
         print(f"floor: x{res['runs']['floor']['ratio']:.2f} over {a.floor_trials} trials", flush=True)

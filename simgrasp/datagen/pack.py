@@ -374,14 +374,14 @@ def pack(
             prev = shards.get(name)
             if prev is not None and prev["scenes"] == have and _file_sha(out / name) == prev["sha256"]:
                 if "scene_sha256" not in prev:  # packed before the digests were kept: they come from the dataset
-                    prev["scene_sha256"] = {str(i): _digest_of(data, found[i]) for i in have}
-                    _write_pack_manifest(pm_path, head, shards, n_shards, False, None)
+                    # (pack.json takes them at the end of this run; one that stops first makes them again)
+                    prev["scene_sha256"] = {str(i): scene_digest(_scene_files(data, found[i])) for i in have}
                 continue  # finished by an earlier run
             if len(have) < len(indices) and not complete:
                 continue  # scenes still being generated: packed by a later run
             members, raw, digests = {}, 0, {}
             for i in have:
-                files = {p.relative_to(data).as_posix(): p.read_bytes() for p in found[i]}
+                files = _scene_files(data, found[i])
                 stored, r = _pack_scene(cfg, i, files, tmp)
                 members.update(stored)
                 raw += r
@@ -424,8 +424,9 @@ def pack(
     )
 
 
-def _digest_of(data: Path, paths: list[Path]) -> str:
-    return scene_digest({p.relative_to(data).as_posix(): p.read_bytes() for p in paths})
+def _scene_files(data: Path, paths: list[Path]) -> dict[str, bytes]:
+    """One scene's files by their name relative to the dataset, as a shard stores them."""
+    return {p.relative_to(data).as_posix(): p.read_bytes() for p in paths}
 
 
 def _file_sha(path: Path) -> str | None:
