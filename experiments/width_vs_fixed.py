@@ -7,10 +7,10 @@ each trial id has the same object pose and the same network grasp position and a
 the opening and closing differ (adaptive: the network's w_o and w_c = mu w_o; fixed: the hand's
 80 mm and a full close).  Each trial the two settle differently is put in one class from the
 failing run's record (:func:`simgrasp.bench.failures.failure_class`: e.g. *opening too narrow*,
-w_o at most the object's width along the executed jaw line, a finger lands on it; *closing too
+w_o at most the width the jaws met on the executed jaw line (the record's enclosed_width), a finger lands on it; *closing too
 wide*, w_c within 2 mm of that width or wider, the fingers stop at w_c with no squeeze).  A second table sets the network's own
 opening (before the hand's clip) beside what the label rule (:func:`simgrasp.policies.labels.opening_for`,
-the rule the training labels were made with) gives for the object's width along the executed jaw line,
+the rule the training labels were made with) gives for the width the jaws met on the executed jaw line (the record's enclosed_width),
 by width bin.  Writes ``experiments/results/width_vs_fixed.md`` from the committed trials.jsonl files.
 """
 
@@ -30,7 +30,7 @@ from simgrasp.policies.labels import opening_for  # noqa: E402
 from simgrasp.policies.oracle import OracleConfig  # noqa: E402
 from simgrasp.runner import read_results  # noqa: E402
 
-#: Bins (m) of the object's width along the executed jaw line for the opening table.
+#: Bins (m) of the width the jaws met on the executed jaw line (the record's enclosed_width) for the opening table.
 WIDTH_BINS = (0.0, 0.02, 0.04, 0.06, 0.07, 0.08, float("inf"))
 RESULTS = ROOT / "experiments" / "results"
 
@@ -50,13 +50,13 @@ def opening_table(records: list[dict]) -> list[str]:
         sel = [
             r
             for r in records
-            if r.get("w_o_raw") is not None and r.get("object_width") and lo <= r["object_width"] < hi
+            if r.get("w_o_raw") is not None and r.get("enclosed_width") and lo <= r["enclosed_width"] < hi
         ]
         if not sel:
             continue
         pred = statistics.median(r["w_o_raw"] for r in sel)
-        rule = statistics.median(opening_for(r["object_width"]) for r in sel)
-        narrow = sum(r["w_o_raw"] <= r["object_width"] for r in sel)
+        rule = statistics.median(opening_for(r["enclosed_width"]) for r in sel)
+        narrow = sum(r["w_o_raw"] <= r["enclosed_width"] for r in sel)
         ok = sum(bool(r.get("success")) for r in sel)
         span = f"{1e3 * lo:.0f}-{1e3 * hi:.0f} mm" if hi != float("inf") else f">= {1e3 * lo:.0f} mm"
         rows.append(f"| {span} | {len(sel)} | {1e3 * pred:.1f} | {1e3 * rule:.1f} | {narrow} | {ok} |")
@@ -65,12 +65,12 @@ def opening_table(records: list[dict]) -> list[str]:
         "",
         "## The network's opening against the label rule",
         "",
-        "Per bin of the object's width along the executed jaw line (adaptive run): the median opening the "
+        "Per bin of the width the jaws met on the executed jaw line (the record's enclosed_width) (adaptive run): the median opening the "
         f"network proposed (before the hand's {cap} clip), the median the label rule gives for that width "
         f"(W + 2 min({1e3 * rule_cfg.clearance:g} mm, {rule_cfg.clearance_ratio:g} W), at most {cap}: what the "
         "training labels ask), the trials whose proposed opening is at most the width, and the successes.",
         "",
-        "| width along the jaw line | trials | network w_o, median (mm) | label rule, median (mm) | "
+        "| width the jaws met | trials | network w_o, median (mm) | label rule, median (mm) | "
         "w_o <= width | successes |",
         "|---|---|---|---|---|---|",
         *rows,

@@ -10,7 +10,7 @@ def rec(wo=0.05, wc=0.02, width=0.03, final=0.03, **kw):
         "success": False,
         "status": "miss",
         "grasp": {"width_open": wo, "width_close": wc},
-        "object_width": width,
+        "enclosed_width": width,
         "final_width": final,
     }
     r.update(kw)
@@ -23,6 +23,7 @@ CASES = [
     (rec(ik_failure=True), "error"),
     (rec(damage=True, collision=True), "damage"),
     (rec(table_contact=True), "collision"),
+    ({k: v for k, v in rec().items() if k != "enclosed_width"}, "width not recorded"),  # a record from before it
     (rec(width=None), "jaw line misses the object"),
     (rec(wo=0.08, width=0.09), "wider than the hand"),
     (rec(wo=0.03, width=0.035), "opening too narrow"),

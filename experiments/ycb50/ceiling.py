@@ -81,14 +81,16 @@ def shortfall(rows: dict[str, dict], screen: dict, mu: float | None) -> list[str
         strain = median_high([float(x.get("max_ovalisation", x.get("max_strain")) or 0.0) for x in recs])
         squeeze = median_high([float((x.get("extra") or {}).get("squeeze_at_close") or 0.0) for x in recs])
         rise = median_high([1000 * float((x.get("extra") or {}).get("max_rise") or 0.0) for x in recs])
-        width = median_high([1000 * float(x.get("object_width") or 0.0) for x in recs])
+        # the width the jaws met (simgrasp.bench.facts), absent from records before 2026-12-21
+        met = [1000 * float(x["enclosed_width"]) for x in recs if x.get("enclosed_width") is not None]
+        width = f"{median_high(met):.0f}" if met else "-"
         tried = ", ".join(f"{k} {v}" for k, v in r["tried"].most_common())
         sc = (screen.get("objects") or {}).get(name) or {}
         lifted = sorted({t["mu"] for t in sc.get("tries", []) if (t.get("outcomes") or {}).get("success")})
         mat_cell = f"{mat.kind}" + (f" ({mat.name})" if mat and mat.name else "") if mat else "?"
         ratio = f"{strain:.2f} / {ys:.3f}" if ys else f"{strain:.2f} / -"
         out.append(
-            f"| {name} | {mat_cell} | {width:.0f} | {r['sim']}: {tried} | {squeeze:.1f} | {ratio} | "
+            f"| {name} | {mat_cell} | {width} | {r['sim']}: {tried} | {squeeze:.1f} | {ratio} | "
             f"{rise:.1f} | {', '.join(f'{m:g}' for m in lifted) or 'none'} |"
         )
     return out
@@ -101,7 +103,9 @@ def cause(rec: dict, card) -> str:
     st = rec.get("status")
     mat = card.material if card else None
     squeeze = float(ex.get("squeeze_at_close") or 0.0)
-    wc, w = 1000 * float(g.get("width_close") or 0.0), 1000 * float(rec.get("object_width") or 0.0)
+    wc = 1000 * float(g.get("width_close") or 0.0)
+    met = rec.get("enclosed_width")  # the width the jaws met (simgrasp.bench.facts)
+    w = "-" if met is None else f"{1000 * float(met):.0f}"
     rise = 1000 * float(ex.get("com_max_rise", ex.get("max_rise")) or 0.0)
     if st == "damage":
         ov, ys = float(rec.get("max_ovalisation") or 0.0), getattr(mat, "yield_strain", None)
@@ -126,7 +130,7 @@ def cause(rec: dict, card) -> str:
         return f"rose {rise:.0f} mm with the hand, then left the fingers"
     if st in ("miss", "collision"):
         if squeeze <= 0.0:
-            return f"never squeezed: the jaws closed to w_c = {wc:.1f} mm without gripping it (W {w:.0f} mm)"
+            return f"never squeezed: the jaws closed to w_c = {wc:.1f} mm without gripping it (W {w} mm)"
         return f"squeezed {squeeze:.1f} N but not lifted ({st})"
     return str(rec.get("error") or st)
 

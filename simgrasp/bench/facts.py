@@ -1,11 +1,23 @@
-"""Facts about the grasped object that a record keeps besides the outcome: its pose and its width
-across the executed grasp line, both from the cell's ground truth at the moment of the observation.
+"""Facts about the grasped object that a record keeps besides the outcome: its pose, its extent across
+the executed grasp line and the width the executed jaws met, from the cell's ground truth at the
+moment of the observation, measured with the oracle's own geometry (:class:`simgrasp.grasp.parts.Parts`,
+with :class:`simgrasp.policies.oracle.OracleConfig`'s strip, fingertips and finger).
 
-The width is the one the jaws meet: the extent, along the jaw direction, of the object's collision
-parts above the fingertips (TCP height minus the hand's ``fingertip_below_tcp``) inside the strip the
-pads sweep (``strip_half`` either side of the grasp line), measured with the oracle's own geometry
-(:class:`simgrasp.grasp.parts.Parts`, with :class:`simgrasp.policies.oracle.OracleConfig`'s strip and fingertips).  None where the line misses the object there.
-With it beside the policy's raw w_o, a width error can be told from a bad position.
+Both cut the object's collision parts above the fingertips (TCP height minus the hand's
+``fingertip_below_tcp``) by the strip the pads sweep (``strip_half`` either side of the grasp line):
+
+- ``object_width``: the whole extent of the cut parts along the jaw direction (None where the line
+  misses the object there): how big the object is across this line;
+- ``enclosed_width``: the width the jaws met, the oracle's W for this line and opening: the cut parts
+  between the open pads (overlapping the executed opening w_o about the grasp centre), grown by the
+  oracle's enclosing rule (:func:`simgrasp.grasp.parts.enclose`: a part closer than a finger's
+  thickness plus clearance leaves no room for a finger, so the jaws enclose it too); None where
+  nothing lies between the pads.  On a bowl's or a cup's rim it is the wall, where ``object_width``
+  is the whole bowl; across a mug's hollow with the pads on its walls it is the whole mug.  Records
+  from before 2026-12-21 lack it (their classes are "width not recorded":
+  :mod:`simgrasp.bench.failures`).
+
+With them beside the policy's raw w_o, a width error can be told from a bad position.
 """
 
 from __future__ import annotations
@@ -15,7 +27,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from simgrasp.grasp.grasp import WorldGrasp
-from simgrasp.grasp.parts import Parts
+from simgrasp.grasp.parts import Parts, enclose
 from simgrasp.policies.oracle import OracleConfig
 
 if TYPE_CHECKING:
@@ -35,17 +47,33 @@ def snapshot(cell: Cell, names: list[str]) -> dict[str, dict]:
     return out
 
 
-def _extent(parts: list[np.ndarray], grasp: WorldGrasp) -> tuple[float, float] | None:
-    """(lo, hi) of the parts along the jaw line at the fingertips' height, or None."""
-
+def _cut(parts: list[np.ndarray], grasp: WorldGrasp) -> tuple[np.ndarray, np.ndarray]:
+    """Per part, (lo, hi) along the jaw direction at the fingertips' height within the pads' strip."""
     cfg = OracleConfig()
     p = np.asarray(grasp.position, float)
     n = np.array([np.cos(grasp.yaw), np.sin(grasp.yaw)])
-    lo, hi = Parts(parts).intervals(float(p[2]) - cfg.fingertip_below_tcp, p[:2], n, cfg.strip_half)
+    return Parts(parts).intervals(float(p[2]) - cfg.fingertip_below_tcp, p[:2], n, cfg.strip_half)
+
+
+def _extent(parts: list[np.ndarray], grasp: WorldGrasp) -> tuple[float, float] | None:
+    """(lo, hi) of the parts along the jaw line at the fingertips' height, or None."""
+    lo, hi = _cut(parts, grasp)
     ok = np.isfinite(lo)
     if not ok.any():
         return None
     return float(lo[ok].min()), float(hi[ok].max())
+
+
+def enclosed_width(parts: list[np.ndarray], grasp: WorldGrasp) -> float | None:
+    """The width the jaws of ``grasp`` met (m): see the module docstring; None where nothing lies between them."""
+    cfg = OracleConfig()
+    lo, hi = _cut(parts, grasp)
+    half = 0.5 * float(grasp.width_open)
+    between = np.isfinite(lo) & (lo < half) & (hi > -half)
+    if not between.any():
+        return None
+    _, lo_span, hi_span = enclose(lo, hi, between, cfg.finger_thickness + 2.0 * cfg.min_clearance)
+    return hi_span - lo_span
 
 
 def aimed_at(snap: dict[str, dict], grasp: WorldGrasp) -> str | None:
@@ -62,9 +90,13 @@ def aimed_at(snap: dict[str, dict], grasp: WorldGrasp) -> str | None:
 
 
 def object_facts(snap: dict[str, dict], name: str | None, grasp: WorldGrasp) -> dict:
-    """``object_pose`` and ``object_width`` (m) of ``name`` for the record (None for no object)."""
+    """``object_pose``, ``object_width`` and ``enclosed_width`` (m) of ``name`` for the record (None for no object)."""
     if name is None or name not in snap:
-        return {"object_pose": None, "object_width": None}
+        return {"object_pose": None, "object_width": None, "enclosed_width": None}
     s = snap[name]
     e = _extent(s["parts"], grasp)
-    return {"object_pose": {"pos": s["pos"], "quat": s["quat"]}, "object_width": None if e is None else e[1] - e[0]}
+    return {
+        "object_pose": {"pos": s["pos"], "quat": s["quat"]},
+        "object_width": None if e is None else e[1] - e[0],
+        "enclosed_width": enclosed_width(s["parts"], grasp),
+    }

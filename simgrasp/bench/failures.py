@@ -7,10 +7,14 @@ order they are tested (the first that applies):
 
 - ``no grasp``: the policy returned none; ``error``: the trial raised (policy, simulation, IK);
 - ``damage``, ``collision`` (the hand hit the table or the object on the way down);
-- ``jaw line misses the object``: the object has no width across the executed jaw line at the
-  fingertips' height (:mod:`simgrasp.bench.facts`): the grasp was aimed beside it;
-- ``wider than the hand``: that width exceeds the hand's largest opening
-  (the run's ``HandSpec.max_width``): no opening along this line could pass beside the object;
+- ``width not recorded``: a record from before the width the jaws met was recorded
+  (``enclosed_width``, 2026-12-21); the classes below need it;
+- ``jaw line misses the object``: nothing of the object lies between the open pads at the
+  fingertips' height (the record's ``enclosed_width``, :mod:`simgrasp.bench.facts`): the grasp was
+  aimed beside it;
+- ``wider than the hand``: the width the jaws met (the parts between the pads and those closer to
+  them than a finger's thickness) exceeds the hand's largest opening (the run's
+  ``HandSpec.max_width``): no opening along this line could pass beside the object;
 - ``opening too narrow``: w_o at most that width, so a finger lands on the object;
 - ``closing too wide``: w_c within :data:`FIRM_MARGIN` of the width or wider: the fingers stop
   at w_c before they squeeze;
@@ -35,6 +39,7 @@ CLASSES = (
     "error",
     "damage",
     "collision",
+    "width not recorded",
     "jaw line misses the object",
     "wider than the hand",
     "opening too narrow",
@@ -50,7 +55,9 @@ def failure_class(r: dict, max_width: float | None = None) -> str:
 
     ``max_width``: the stroke of the run's hand (default: the default embodiment's)."""
     max_width = default_hand().max_width if max_width is None else max_width
-    g, w = r.get("grasp") or {}, r.get("object_width")
+    # the width the jaws met, not the object's whole extent across the line (object_width): on a bowl's
+    # rim that is the bowl, 160 mm, where the jaws met its wall, and a w_c wider than the wall is the fault
+    g, w = r.get("grasp") or {}, r.get("enclosed_width")
     if r.get("status") == "no_grasp" or not g:
         return "no grasp"
     if r.get("error") or r.get("sim_error") or r.get("ik_failure"):
@@ -59,6 +66,8 @@ def failure_class(r: dict, max_width: float | None = None) -> str:
         return "damage"
     if r.get("collision") or r.get("table_contact"):
         return "collision"
+    if "enclosed_width" not in r:
+        return "width not recorded"
     if w is None or w <= 0:
         return "jaw line misses the object"
     if w > max_width:

@@ -11,9 +11,10 @@ correlations over the grasp records of a run (records with an executed grasp):
   wider, so an ideal one follows min(W, 80 mm);
 - ``r_objects``: the same with w_o averaged per object (one point per
   object, so an object with many trials does not weigh more);
-- ``r_line``: w_o against the width the jaws actually meet across the executed
-  grasp line (the record's ``object_width``, :mod:`simgrasp.bench.facts`),
-  which also sees the pose the object rests in.
+- ``r_line``: w_o against the object's extent across the executed grasp line
+  (the record's ``object_width``, :mod:`simgrasp.bench.facts`), which also sees
+  the pose the object rests in (not ``enclosed_width``, the width the jaws met:
+  that one depends on the opening itself).
 
 w_o is the policy's own opening before the hand's clip (``w_o_raw``) where the
 record has it.  None where fewer than 3 points or no spread (a fixed-width

@@ -3,7 +3,8 @@
 :class:`Parts` holds an object's convex collision parts in the world frame and cuts them at a height
 and by the strip a parallel jaw's pads sweep on the table plane (:meth:`Parts.intervals`): the
 geometric oracle (:mod:`simgrasp.policies.oracle`) plans its grasps with it, the record's object
-width across the executed grasp line (:mod:`simgrasp.bench.facts`) is measured with it, and the
+width the jaws met on the executed grasp line (:mod:`simgrasp.bench.facts`) is measured with it and
+with the same enclosing rule (:func:`enclose`), and the
 YCB-50 build (:mod:`simgrasp.objects.build_ycb50`) screens its objects with the oracle built on it.
 :func:`min_width` is the narrowest width of a footprint (rotating calipers).  Pure geometry: no
 hand number is read here (the callers pass the strip and the heights).
@@ -12,6 +13,26 @@ hand number is read here (the callers pass the strip and the heights).
 from __future__ import annotations
 
 import numpy as np
+
+
+def enclose(lo: np.ndarray, hi: np.ndarray, members: np.ndarray, gap: float) -> tuple[np.ndarray, float, float]:
+    """Grow the set of parts a jaw pair encloses: from ``members`` (bool per part, at least one with a
+    finite interval), add every part whose interval (``lo``, ``hi``, inf where the part is not cut)
+    comes closer than ``gap`` to the enclosed span, until none does: no finger fits between them.
+    Returns (members, L, H), the enclosed span along the jaw direction.  The oracle's rule for the
+    width W it grasps, and the record's for the width the executed jaws met."""
+    members = members.copy()
+    active = np.isfinite(lo)
+    L, H = float(lo[members].min()), float(hi[members].max())
+    changed = True
+    while changed:
+        changed = False
+        for j in np.flatnonzero(active & ~members):
+            if lo[j] < H + gap and hi[j] > L - gap:
+                members[j] = True
+                L, H = min(L, float(lo[j])), max(H, float(hi[j]))
+                changed = True
+    return members, L, H
 
 
 def hull_2d(points_xy: np.ndarray) -> np.ndarray:

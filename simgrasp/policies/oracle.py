@@ -40,7 +40,7 @@ import numpy as np
 
 from simgrasp.embodiments import HandSpec, default_hand
 from simgrasp.grasp.grasp import WorldGrasp
-from simgrasp.grasp.parts import Parts, min_width
+from simgrasp.grasp.parts import Parts, enclose, min_width
 from simgrasp.grasp.world import GRASP_DEPTH, tcp_depth
 
 
@@ -114,18 +114,10 @@ def _evaluate_seed(parts: Parts, c: np.ndarray, n: np.ndarray, seed: int, table_
         active = np.isfinite(lo)
         if not active[seed]:
             return None
-        members = np.zeros(parts.n, bool)
-        members[seed] = True
-        L, H = lo[seed], hi[seed]
-        gap_needed = cfg.finger_thickness + 2.0 * cfg.min_clearance
-        changed = True
-        while changed:  # grow the enclosed span while the next part leaves no room for a finger
-            changed = False
-            for j in np.flatnonzero(active & ~members):
-                if lo[j] < H + gap_needed and hi[j] > L - gap_needed:
-                    members[j] = True
-                    L, H = min(L, lo[j]), max(H, hi[j])
-                    changed = True
+        seeded = np.zeros(parts.n, bool)
+        seeded[seed] = True
+        # grow the enclosed span while the next part leaves no room for a finger
+        members, L, H = enclose(lo, hi, seeded, cfg.finger_thickness + 2.0 * cfg.min_clearance)
         top, bottom = parts.top[members].max(), parts.bottom[members].min()
     width = H - L
     # The pads must meet surfaces facing each other: the span cut by the pads' strip must be
