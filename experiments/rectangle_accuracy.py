@@ -125,10 +125,18 @@ def training_cost(prov: dict) -> str:
     )
     cpu = prov.get("cpu_seconds")
     seen = prov.get("samples_seen")
+    run = prov.get("run") or {}  # the whole run (experiments/train_models.py --install keeps it)
+    whole = (
+        f"; the whole run, {run['epochs']} epochs: {run['cpu_seconds'] / 3600:.2f} CPU h, "
+        f"{run.get('wall_seconds', 0) / 3600:.2f} h wall"
+        if run.get("cpu_seconds") is not None and run.get("epochs") is not None
+        else ""
+    )
     return (
         (f"{cpu / 3600:.2f} CPU h, " if cpu is not None else "")
         + f"{prov.get('wall_seconds', 0) / 3600:.2f} h wall up to the selected epoch"
         + (f", {seen:,} presentations" if seen else "")
+        + whole
         + f", on {where}"
     )
 
@@ -138,7 +146,8 @@ def write_curve(path: Path, ck) -> Path | None:
     for a checkpoint from before curves were stored in the provenance."""
     from simgrasp.nets.curve import plot_curve, write_curve_json
 
-    curve = (ck.provenance or {}).get("curve")
+    prov = ck.provenance or {}
+    curve = (prov.get("run") or {}).get("curve") or prov.get("curve")  # the whole run's, where install kept it
     if not curve:
         return None
     out = ROOT / "models" / "curves"

@@ -12,8 +12,8 @@ resumable state: ``last.pt`` (weights, optimiser, scheduler, RNG) is rewritten a
 ``--save-every`` steps and at each epoch's end, so re-running the same command, on this machine or on
 another one that has the run folder, continues each unfinished run and skips finished ones.
 ``--install`` copies each finished object-wise run's best.pt to ``models/NAME.pt`` and each image-wise
-twin's to ``models/iw/NAME.pt``, checks the copy, and removes the run folder (its curve and commands are
-in the checkpoint); the queue then counts the model as installed.  The model cards are regenerated with
+twin's to ``models/iw/NAME.pt`` with the whole run's compute and curve from last.pt added to its provenance
+(``run``: best.pt's own stop at the chosen epoch), checks the weights, and removes the run folder; the queue then counts the model as installed.  The model cards are regenerated with
 ``python experiments/rectangle_accuracy.py --data DATA``.  Run from anywhere.
 
 ``--list`` (or ``--dry-run``) prints each run's state, its planned steps and its CPU-hours, from a short
@@ -25,7 +25,6 @@ in it.
 from __future__ import annotations
 
 import argparse
-import hashlib
 import json
 import math
 import shutil
@@ -160,7 +159,7 @@ def status(item: Planned, data_manifest: dict, samples: int | None) -> tuple[str
         same = all(tc.get(k) == v for k, v in mine.items()) and tc.get("split") == item.split
         same = same and tc.get("seed") == SEED and tc.get("samples") == samples
         if same and man.get("config") == data_manifest.get("config"):
-            return "installed", int(prov.get("epochs", 0))
+            return "installed", int((prov.get("run") or prov).get("epochs", 0))
     return "new", 0
 
 
@@ -236,20 +235,34 @@ def plan(
     return 0
 
 
+#: What the installed checkpoint keeps of its whole run (last.pt's provenance) beside best.pt's own
+#: (which stops at the chosen epoch): the compute a model card states, and the full curve.
+RUN_TOTALS = ("epochs", "samples_seen", "wall_seconds", "cpu_seconds", "machine", "precision", "resumed_with", "curve")
+
+
 def install(items: list[Planned]) -> int:
+    import torch
+
+    from simgrasp.nets.checkpoint import load_checkpoint, save_checkpoint
+
     n = 0
     for item in items:
         best = item.run / "best.pt"
         if not (best.exists() and finished(item)):
             print(f"skip {item.split}/{item.name}: not finished")
             continue
-        item.dest.parent.mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(best, item.dest)
-        if hashlib.sha256(item.dest.read_bytes()).digest() != hashlib.sha256(best.read_bytes()).digest():
-            print(f"error: the copy {item.dest} differs from {best}; its run is kept", file=sys.stderr)
+        ck = load_checkpoint(best)
+        last = load_checkpoint(item.run / "last.pt").provenance
+        ck.provenance["run"] = {k: last[k] for k in RUN_TOTALS if k in last}
+        save_checkpoint(item.dest, ck)
+        back = load_checkpoint(item.dest)
+        if back.state_dict.keys() != ck.state_dict.keys() or not all(
+            torch.equal(back.state_dict[k], ck.state_dict[k]) for k in ck.state_dict
+        ):
+            print(f"error: the weights in {item.dest} differ from {best}; its run is kept", file=sys.stderr)
             return 1
         shutil.rmtree(item.run)  # the resumable state of an installed run: its checkpoint holds the rest
-        print(f"{_rel(best)} -> {_rel(item.dest)} (run folder removed)")
+        print(f"{_rel(best)} -> {_rel(item.dest)} (with the whole run's compute and curve; run folder removed)")
         n += 1
     return 0 if n else 1
 

@@ -214,3 +214,6 @@ def test_train_models_resumes_installs_and_removes_the_state(experiment, data, t
         (data / "manifest.json").unlink()
     ck = load_checkpoint(models / "edinet_d.pt")
     assert str(tmp_path) not in json.dumps(ck.provenance)
+    # best.pt's provenance stops at its epoch; the installed one also keeps the whole run's compute and curve
+    run = ck.provenance["run"]
+    assert run["epochs"] == len(run["curve"]) >= ck.provenance["epochs"] and run["cpu_seconds"] > 0
