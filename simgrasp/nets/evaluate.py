@@ -292,7 +292,8 @@ def held_out_folds(data: str, checkpoint: str, ck, fold: str = "test", split: st
 
     Recomputed from the seed, mode and fractions in the checkpoint; refused when
     ``data`` is not the dataset it was trained on (the stored ids of the fold
-    differ) or when ``split`` asks for another split mode than training used.
+    differ, or its manifest's seed, generator version or config differ from the
+    checkpoint's record of it) or when ``split`` asks for another split mode than training used.
     """
 
     sp = ck.provenance.get("split")
@@ -312,6 +313,20 @@ def held_out_folds(data: str, checkpoint: str, ck, fold: str = "test", split: st
             f"{data} is not the dataset {checkpoint} was trained on: its {fold} fold differs "
             f"({len(ids)} samples here, {len(stored)} at training time)"
         )
+    # A regeneration under the same folder name has the same sample names (so the same folds) and other
+    # images and labels: a model of generator 2's data/sim2k was scored as held out on generator 4's
+    mine, theirs = dataset_manifest(Path(data)), ck.provenance.get("dataset_manifest")
+    if mine and theirs:
+        differ = [
+            k for k in ("seed", "generator_version", "config") if k in mine and k in theirs and mine[k] != theirs[k]
+        ]
+        if differ:
+            raise SimgraspError(
+                f"{data} is not the dataset {checkpoint} was trained on: its sample names are the same, but its "
+                f"{' and '.join(differ)} differ from those recorded at training time (another generation under "
+                f"the same name; generator {theirs.get('generator_version', '?')} then, "
+                f"{mine.get('generator_version', '?')} here)"
+            )
     return reader, folds
 
 
