@@ -107,6 +107,13 @@ def candidates_per_scene(data: str) -> str:
     return str(cfg.get("candidates_per_scene", "?")) if isinstance(cfg, dict) else "?"
 
 
+def _stale(prov: dict) -> str:
+    """The dataset a checkpoint not scored here was trained on, with its generator version where recorded
+    (the same folder name can hold another generation: simgrasp.nets.evaluate.held_out_folds)."""
+    version = (prov.get("dataset_manifest") or {}).get("generator_version")
+    return f"`{_rel(prov.get('dataset'))}`" + (f" (generator {version})" if version else "")
+
+
 def _epochs(prov: dict):
     """The epochs a run was to train: stored since the sample budget (issue 14), else its --epochs."""
     return prov.get("planned_epochs") or prov.get("train_config", {}).get("epochs")
@@ -186,9 +193,7 @@ def main(argv: list[str] | None = None) -> int:
         except SimgraspError as exc:
             print(f"rectangle_accuracy: not scored: {exc}", file=sys.stderr)
             if policy is not None:
-                cards[label] = dict(
-                    path=path, policy=policy, flags=flags, ck=None, stale=_rel((ck.provenance or {}).get("dataset"))
-                )
+                cards[label] = dict(path=path, policy=policy, flags=flags, ck=None, stale=_stale(ck.provenance or {}))
             continue
         res = evaluate_checkpoint(args.data, str(path), threads=2)
         ratio = evaluate_checkpoint(args.data, str(path), threads=2, jaw="ratio")
@@ -243,7 +248,7 @@ def main(argv: list[str] | None = None) -> int:
     for label, c in cards.items():
         if c["ck"] is None and c.get("stale"):
             out.append(
-                f"| {label} | - | - | trained on `{c['stale']}`, not this dataset: not scored here "
+                f"| {label} | - | - | trained on {c['stale']}, not this dataset: not scored here "
                 f"(retrain: `python experiments/train_models.py --only {c['path'].stem}`) |"
                 + " |"
                 * (len(THRESHOLDS) - 1)
@@ -451,7 +456,7 @@ def main(argv: list[str] | None = None) -> int:
         mc.append("")
         if ck is None and c.get("stale"):
             mc += [
-                f"Trained on `{c['stale']}` (the recipe and data before issue 14), so it has no held-out fold "
+                f"Trained on {c['stale']} (not this dataset, or an earlier generation under its name), so it has no held-out fold "
                 f"in `{_rel(args.data)}` and is not scored here. Retrain it with "
                 f"`python experiments/train_models.py --data {_rel(args.data)} --only {path.stem}` and "
                 f"`--install`.",
