@@ -13,7 +13,10 @@ Both cut the object's collision parts above the fingertips (TCP height minus the
   oracle's enclosing rule (:func:`simgrasp.grasp.parts.enclose`: a part closer than a finger's
   thickness plus clearance leaves no room for a finger, so the jaws enclose it too); None where
   nothing lies between the pads.  On a bowl's or a cup's rim it is the wall, where ``object_width``
-  is the whole bowl; across a mug's hollow with the pads on its walls it is the whole mug.  Records
+  is the whole bowl; across a mug's hollow with the pads on its walls it is the whole mug.  It is the
+  wall as the collision parts model it: a scan's convex decomposition makes a thin curved wall a few
+  convex parts wider than the skin (ycb50's bowl: 25 to 38 mm across at the rim grasps of
+  single-edinet-ycb50), and the physics collides with those parts, not with the skin.  Records
   from before 2026-12-21 lack it (their classes are "width not recorded":
   :mod:`simgrasp.bench.failures`).
 
