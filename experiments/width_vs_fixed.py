@@ -65,7 +65,7 @@ def opening_table(records: list[dict]) -> list[str]:
         "",
         "## The network's opening against the label rule",
         "",
-        "Per bin of the width the jaws met on the executed jaw line (the record's enclosed_width) (adaptive run): the median opening the "
+        "Per bin of the width the jaws met on the executed jaw line (the record's enclosed_width; adaptive run): the median opening the "
         f"network proposed (before the hand's {cap} clip), the median the label rule gives for that width "
         f"(W + 2 min({1e3 * rule_cfg.clearance:g} mm, {rule_cfg.clearance_ratio:g} W), at most {cap}: what the "
         "training labels ask), the trials whose proposed opening is at most the width, and the successes.",

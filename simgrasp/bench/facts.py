@@ -60,7 +60,11 @@ def _cut(parts: list[np.ndarray], grasp: WorldGrasp) -> tuple[np.ndarray, np.nda
 
 def _extent(parts: list[np.ndarray], grasp: WorldGrasp) -> tuple[float, float] | None:
     """(lo, hi) of the parts along the jaw line at the fingertips' height, or None."""
-    lo, hi = _cut(parts, grasp)
+    return _span(*_cut(parts, grasp))
+
+
+def _span(lo: np.ndarray, hi: np.ndarray) -> tuple[float, float] | None:
+    """(lo, hi) over the cut parts, or None where none is cut."""
     ok = np.isfinite(lo)
     if not ok.any():
         return None
@@ -69,8 +73,11 @@ def _extent(parts: list[np.ndarray], grasp: WorldGrasp) -> tuple[float, float] |
 
 def enclosed_width(parts: list[np.ndarray], grasp: WorldGrasp) -> float | None:
     """The width the jaws of ``grasp`` met (m): see the module docstring; None where nothing lies between them."""
+    return _enclosed(*_cut(parts, grasp), grasp)
+
+
+def _enclosed(lo: np.ndarray, hi: np.ndarray, grasp: WorldGrasp) -> float | None:
     cfg = OracleConfig()
-    lo, hi = _cut(parts, grasp)
     half = 0.5 * float(grasp.width_open)
     between = np.isfinite(lo) & (lo < half) & (hi > -half)
     if not between.any():
@@ -97,9 +104,10 @@ def object_facts(snap: dict[str, dict], name: str | None, grasp: WorldGrasp) -> 
     if name is None or name not in snap:
         return {"object_pose": None, "object_width": None, "enclosed_width": None}
     s = snap[name]
-    e = _extent(s["parts"], grasp)
+    lo, hi = _cut(s["parts"], grasp)  # once: both widths read the same cut (a hull per part)
+    e = _span(lo, hi)
     return {
         "object_pose": {"pos": s["pos"], "quat": s["quat"]},
         "object_width": None if e is None else e[1] - e[0],
-        "enclosed_width": enclosed_width(s["parts"], grasp),
+        "enclosed_width": _enclosed(lo, hi, grasp),
     }
