@@ -2,6 +2,8 @@
 
     python experiments/bench_results.py single-oracle clutter-oracle --workers 2
     python experiments/bench_results.py --list
+    python experiments/bench_results.py --stale          # which committed runs today's code would not reproduce
+    python experiments/bench_results.py --rerun-stale --workers 2   # re-run those whose models are current
 
 Each experiment (experiments/configs/bench.json) runs into runs/experiments/NAME
 (resumable: start the same command again after an interruption), then the
@@ -10,6 +12,12 @@ config.json, timing.json, plots/, the pictures report.md shows, and
 trials.jsonl when it is under 1 MB.  The trial-by-trial analyses made from the
 committed runs (:data:`ANALYSES`) are regenerated after each export, so none
 goes stale behind a re-made run.
+
+``--stale`` compares each committed run with what its command would run today (:func:`staleness`): its
+settings and identity (checkpoint, policy code, objects, grasp physics version, engine versions; not the
+commit), and, for a network, whether the shipped checkpoint was trained on today's data generator.
+``--rerun-stale`` re-runs, from scratch, the stale and the missing runs whose checkpoints are current, in
+the order of experiments/configs/bench.json, and leaves those that wait for a retrained model.
 """
 
 from __future__ import annotations
@@ -117,11 +125,67 @@ def index_text(results: Path) -> str:
     return "\n".join(lines) + "\n"
 
 
+#: :func:`staleness`'s states: the committed run is today's; it is stale or missing and can be re-run
+#: now; or it waits for its network to be retrained on today's data (re-running it now would be wasted).
+CURRENT, RERUN, WAITS = "current", "re-run", "waits for its model"
+
+
+def staleness(name: str, args: list[str], results: Path) -> tuple[str, list[str]]:
+    """(state, reasons) of experiment ``name`` (``simgrasp bench ARGS``) against its committed run under
+    ``results``: one of :data:`CURRENT`, :data:`RERUN`, :data:`WAITS`, and why, in words.
+
+    The command is built as ``bench`` builds it (objects loaded, checkpoint read and checked), nothing run."""
+    if str(ROOT / "experiments") not in sys.path:
+        sys.path.insert(0, str(ROOT / "experiments"))
+    import readme_results
+    from portable_paths import portable
+
+    from simgrasp.bench.runfolder import stale_reasons
+    from simgrasp.cli import build_parser
+    from simgrasp.commands.bench import build
+    from simgrasp.nets.checkpoint import load_checkpoint
+
+    ns = build_parser().parse_args(
+        ["bench", *args, "--workers", "1", "--out", str(ROOT / "runs" / "experiments" / name)]
+    )
+    b = build(ns)
+    ckpt = b.config.policy.checkpoint
+    note = readme_results.retrain_note(load_checkpoint(ckpt).provenance or {}) if ckpt else None
+    cfg = results / name / "config.json"
+    # as the committed copy names them (portable_paths): checkpoint and plug-in paths relative to the checkout
+    run, identity = (json.loads(portable(json.dumps(x), (str(ROOT),))) for x in (b.config.to_dict(), b.identity))
+    reasons = stale_reasons(json.loads(cfg.read_text()), run, identity) if cfg.is_file() else ["not run yet"]
+    if note:
+        return WAITS, [f"{b.config.policy.name}: {note}", *reasons]
+    return (RERUN if reasons else CURRENT), reasons
+
+
+def stale_table(exps: dict[str, list[str]], results: Path) -> tuple[str, list[str]]:
+    """The ``--stale`` table (markdown) of experiments ``exps``, and the names it says to re-run now."""
+    lines = ["| experiment | state | why |", "|---|---|---|"]
+    rerun = []
+    for name, args in exps.items():
+        state, why = staleness(name, args, results)
+        if state == RERUN:
+            rerun.append(name)
+        shown = "; ".join(why[:3]) + (f"; and {len(why) - 3} more" if len(why) > 3 else "")
+        lines.append(f"| {name} | {state} | {shown.replace('|', '/')} |")
+    return "\n".join(lines) + "\n", rerun
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("names", nargs="*")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--list", action="store_true")
+    ap.add_argument(
+        "--stale", action="store_true", help="which committed runs today's code would not reproduce, and why"
+    )
+    ap.add_argument(
+        "--rerun-stale",
+        action="store_true",
+        help="re-run from scratch the stale and missing runs whose models are current (with NAMES: only those)",
+    )
     ap.add_argument(
         "--videos",
         type=int,
@@ -131,7 +195,11 @@ def main() -> int:
     )
     a = ap.parse_args()
     exps = json.loads(CONFIGS.read_text())["experiments"]
-    if a.list or not a.names:
+    unknown = [n for n in a.names if n not in exps]
+    if unknown:
+        print(f"unknown experiment {unknown[0]!r} (see --list)", file=sys.stderr)
+        return 2
+    if a.list or not (a.names or a.stale or a.rerun_stale):
         print("\n".join(f"{k}: simgrasp bench {' '.join(v)}" for k, v in exps.items()))
         return 0
     import os
@@ -139,14 +207,19 @@ def main() -> int:
     from simgrasp.cli import main as cli
 
     os.chdir(ROOT)  # relative paths in the configs (examples/...) are relative to the checkout
+    restart: list[str] = []
+    names = a.names
+    if a.stale or a.rerun_stale:
+        table, names = stale_table({n: exps[n] for n in (a.names or exps)}, ROOT / "experiments" / "results")
+        print(table, end="")
+        if a.stale:
+            return 0
+        restart = ["--restart"]  # a stale run folder is not resumed: its trials were made under other conditions
 
-    for name in a.names:
-        if name not in exps:
-            print(f"unknown experiment {name!r} (see --list)", file=sys.stderr)
-            return 2
+    for name in names:
         run = ROOT / "runs" / "experiments" / name
         videos = [] if a.videos is None else ["--report-videos", str(a.videos)]
-        rc = cli(["bench", *exps[name], "--workers", str(a.workers), "--out", str(run), *videos])
+        rc = cli(["bench", *exps[name], "--workers", str(a.workers), "--out", str(run), *videos, *restart])
         if rc:
             return rc
         export(run, ROOT / "experiments" / "results" / name)

@@ -321,7 +321,25 @@ def _model(cfg: dict) -> str:
     if prov is None:
         return " *(an earlier checkpoint)*"
     data = Path(str(prov.get("dataset") or "?")).name
+    # the folder's name alone would tell two datasets of one name apart by nothing (sim2k was made twice)
+    old = retrain_note(prov)
+    data += f" of generator {_generator(prov)}, not retrained yet" if old else ""
     return f" *({data}, epoch {prov['epochs']})*" if prov.get("epochs") else f" *({data})*"
+
+
+def _generator(prov: dict) -> str:
+    return str((prov.get("dataset_manifest") or {}).get("generator_version", "?"))
+
+
+def retrain_note(prov: dict) -> str | None:
+    """Why a checkpoint (its provenance) is not trained on today's data, in words; None when it is: its
+    dataset's generator version is not :data:`simgrasp.datagen.generate.GENERATOR_VERSION` (bumped whenever
+    the generated data change for a seed, with the labels' physics among them: such a checkpoint learned
+    grasps that other code judged)."""
+    from simgrasp.datagen.generate import GENERATOR_VERSION
+
+    gen = _generator(prov)
+    return None if gen == GENERATOR_VERSION else f"trained on generator-{gen} data (today's: {GENERATOR_VERSION})"
 
 
 def _success(t: dict) -> str:

@@ -48,3 +48,21 @@ def test_the_committed_results_index_is_the_one_the_committed_runs_make(experime
     br = experiment("bench_results")
     results = br.ROOT / "experiments" / "results"
     assert (results / "bench.md").read_text() == br.index_text(results)
+
+
+def test_a_row_of_a_model_trained_on_an_older_generator_says_so_not_just_its_folder(experiment, monkeypatch):
+    """Two datasets can share a folder name (sim2k was generated twice, generator 2 then 4): a GG-CNN trained on
+    the first read "(sim2k, epoch 48)" beside EDINet's "(sim2k, epoch 51)" on the second, as if on the same data."""
+    from simgrasp.datagen.generate import GENERATOR_VERSION
+
+    rr = experiment("readme_results")
+    prov = {"dataset": "data/sim2k", "epochs": 48, "dataset_manifest": {"generator_version": "2"}}
+    monkeypatch.setattr(rr, "_shipped", lambda: {"a" * 64: prov})
+    note = rr._model({"identity": {"checkpoint_sha256": "a" * 64}})
+    assert note == " *(sim2k of generator 2, not retrained yet, epoch 48)*"
+    assert rr.retrain_note(prov) == f"trained on generator-2 data (today's: {GENERATOR_VERSION})"
+    today = dict(prov, dataset_manifest={"generator_version": GENERATOR_VERSION})
+    monkeypatch.setattr(rr, "_shipped", lambda: {"a" * 64: today})
+    assert rr._model({"identity": {"checkpoint_sha256": "a" * 64}}) == " *(sim2k, epoch 48)*"
+    assert rr.retrain_note(today) is None
+    assert "generator-?" in rr.retrain_note({"dataset": "data/x"})  # no manifest: not taken for today's
