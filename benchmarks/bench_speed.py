@@ -35,7 +35,8 @@ differ too: this compares the cost of running each commit's default benchmark, n
     python benchmarks/bench_speed.py --only clutter_oracle --merge  # one report, each row dated
 
 ``--merge`` measures the ``--only`` jobs and puts their rows into the existing .json, keeping the others:
-a full-size measurement split over sessions (the clutter part alone is about 1.7 h of both cores).  Each
+a full-size measurement split over sessions (the clutter part is the longest: 2,579 and 1,460 CPU s for 6
+episodes of e2206c6 and of c5e2723, so about 3.7 CPU-h for all 20).  Each
 row records its own date, commit, load and command line, and the report shows them.
 """
 
