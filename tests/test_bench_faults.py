@@ -505,7 +505,8 @@ def test_exported_reports_do_not_make_the_commit_dirty(tmp_path, monkeypatch):
     from simgrasp.bench import identity
 
     repo = tmp_path / "repo"
-    for rel in ("simgrasp/rules.py", "README.md", "experiments/results/a/summary.json", "models/curves/m.json"):
+    state = "training/v2/object/ggcnn/last.pt"  # a training run's resumable state, rewritten every epoch
+    for rel in ("simgrasp/rules.py", "README.md", "experiments/results/a/summary.json", "models/curves/m.json", state):
         (repo / rel).parent.mkdir(parents=True, exist_ok=True)
         (repo / rel).write_text("0\n")
     _git(repo, "init", "-q")
@@ -514,7 +515,7 @@ def test_exported_reports_do_not_make_the_commit_dirty(tmp_path, monkeypatch):
     monkeypatch.setattr(simgrasp, "ROOT", repo)
     clean = identity.git_commit()
     assert clean and not clean.endswith("-dirty")
-    for rel in ("README.md", "experiments/results/a/summary.json", "models/curves/m.json"):
+    for rel in ("README.md", "experiments/results/a/summary.json", "models/curves/m.json", state):
         (repo / rel).write_text("1\n")
     assert identity.git_commit() == clean
     (repo / "simgrasp/rules.py").write_text("1\n")

@@ -102,13 +102,17 @@ def folder_digest(folder: Path, every_file: bool = False) -> str:
 
 
 #: Tracked files the benchmark's own exporters write (experiments/bench_results.py, the README and report
-#: generators, experiments/rectangle_accuracy.py's curves): they change no result, so a checkout whose only
-#: changes are these is not ``-dirty`` (else every run after the first export refused to resume its folder).
+#: generators, experiments/rectangle_accuracy.py's curves) and the trainers write (training/): they change no
+#: result, so a checkout whose only changes are these is not ``-dirty`` (else every run after the first export
+#: refused to resume its folder).
 GENERATED_PATHSPECS = (
     ":(exclude,glob)**/*.md",
     ":(exclude)experiments/results",
     ":(exclude)models/curves",
     ":(exclude)experiments/rectangle_accuracy.json",
+    # unfinished training runs' resumable state, rewritten every epoch while benchmarks run beside them; no
+    # run reads it (a network policy reads models/, whose checkpoint's sha256 is in the identity)
+    ":(exclude)training",
 )
 
 
