@@ -16,8 +16,9 @@ goes stale behind a re-made run.
 ``--stale`` compares each committed run with what its command would run today (:func:`staleness`): its
 settings and identity (checkpoint, policy code, objects, grasp physics version, engine versions; not the
 commit), and, for a network, whether the shipped checkpoint was trained on today's data generator.
-``--rerun-stale`` re-runs, from scratch, the stale and the missing runs whose checkpoints are current, in
-the order of experiments/configs/bench.json, and leaves those that wait for a retrained model.
+``--rerun-stale`` re-runs the stale and the missing runs whose checkpoints are current, in the order of
+experiments/configs/bench.json (a run folder of other conditions is started again; one this command left
+unfinished, with the same code and commit, is resumed), and leaves those that wait for a retrained model.
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 CONFIGS = ROOT / "experiments" / "configs" / "bench.json"
+RUNS = ROOT / "runs" / "experiments"
 MAX_TRIALS_BYTES = 1 << 20
 #: Runs whose self-contained report.html (tables, plots, pictures, example films) is committed: the
 #: default run only, so that the results stay a few MB in git.
@@ -130,6 +132,27 @@ def index_text(results: Path) -> str:
 CURRENT, RERUN, WAITS = "current", "re-run", "waits for its model"
 
 
+def _build(name: str, args: list[str]):
+    """The experiment's command built as ``bench`` builds it, into its run folder runs/experiments/NAME."""
+    from simgrasp.cli import build_parser
+    from simgrasp.commands.bench import build
+
+    return build(build_parser().parse_args(["bench", *args, "--workers", "1", "--out", str(RUNS / name)]))
+
+
+def resumable(name: str, args: list[str]) -> bool:
+    """Whether runs/experiments/NAME holds an unfinished or finished run of this very command, code and commit
+    (``bench`` would resume it, not refuse it): a re-run of a stale result continues an interrupted re-run
+    instead of starting it again."""
+    from simgrasp.bench.runfolder import stale_reasons
+
+    local = RUNS / name / "config.json"
+    if not local.is_file():
+        return False
+    b = _build(name, args)
+    return not stale_reasons(json.loads(local.read_text()), b.config.to_dict(), b.identity, ignore=())
+
+
 def staleness(name: str, args: list[str], results: Path) -> tuple[str, list[str]]:
     """(state, reasons) of experiment ``name`` (``simgrasp bench ARGS``) against its committed run under
     ``results``: one of :data:`CURRENT`, :data:`RERUN`, :data:`WAITS`, and why, in words.
@@ -141,14 +164,9 @@ def staleness(name: str, args: list[str], results: Path) -> tuple[str, list[str]
     from portable_paths import portable
 
     from simgrasp.bench.runfolder import stale_reasons
-    from simgrasp.cli import build_parser
-    from simgrasp.commands.bench import build
     from simgrasp.nets.checkpoint import load_checkpoint
 
-    ns = build_parser().parse_args(
-        ["bench", *args, "--workers", "1", "--out", str(ROOT / "runs" / "experiments" / name)]
-    )
-    b = build(ns)
+    b = _build(name, args)
     ckpt = b.config.policy.checkpoint
     note = readme_results.retrain_note(load_checkpoint(ckpt).provenance or {}) if ckpt else None
     cfg = results / name / "config.json"
@@ -207,18 +225,18 @@ def main() -> int:
     from simgrasp.cli import main as cli
 
     os.chdir(ROOT)  # relative paths in the configs (examples/...) are relative to the checkout
-    restart: list[str] = []
     names = a.names
     if a.stale or a.rerun_stale:
         table, names = stale_table({n: exps[n] for n in (a.names or exps)}, ROOT / "experiments" / "results")
         print(table, end="")
         if a.stale:
             return 0
-        restart = ["--restart"]  # a stale run folder is not resumed: its trials were made under other conditions
 
     for name in names:
-        run = ROOT / "runs" / "experiments" / name
+        run = RUNS / name
         videos = [] if a.videos is None else ["--report-videos", str(a.videos)]
+        # a re-run continues its own interrupted folder; a folder of other conditions is started again
+        restart = ["--restart"] if a.rerun_stale and not resumable(name, exps[name]) else []
         rc = cli(["bench", *exps[name], "--workers", str(a.workers), "--out", str(run), *videos, *restart])
         if rc:
             return rc

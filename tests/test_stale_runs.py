@@ -53,3 +53,22 @@ def test_a_committed_oracle_run_is_current_until_its_physics_changes(experiment,
     assert br.staleness(name, exps[name], tmp_path) == (br.RERUN, ["not run yet"])
     table, rerun = br.stale_table({name: exps[name]}, tmp_path)
     assert rerun == [name] and f"| {name} | {br.RERUN} | not run yet |" in table
+
+
+@pytest.mark.slow  # builds a real ycb50 run twice
+def test_a_rerun_resumes_its_own_interrupted_folder_and_restarts_another(experiment, tmp_path, monkeypatch):
+    """``--rerun-stale`` passes ``--restart`` only where ``bench`` would refuse the folder: a session that stopped
+    mid-way through a re-run continues it, while the folder of an older commit or other settings starts again."""
+    br = experiment("bench_results")
+    exps = json.loads(br.CONFIGS.read_text())["experiments"]
+    name = "single-oracle"
+    monkeypatch.setattr(br, "RUNS", tmp_path)
+    assert not br.resumable(name, exps[name])  # no folder
+    b = br._build(name, exps[name])
+    (tmp_path / name).mkdir()
+    cfg = {"run": json.loads(json.dumps(b.config.to_dict())), "identity": b.identity}
+    (tmp_path / name / "config.json").write_text(json.dumps(cfg))
+    assert br.resumable(name, exps[name])  # this code, this commit: resumed
+    cfg["identity"] = dict(b.identity, git_commit="0" * 40)
+    (tmp_path / name / "config.json").write_text(json.dumps(cfg))
+    assert not br.resumable(name, exps[name])  # bench refuses another commit's folder: started again

@@ -276,18 +276,19 @@ def _old_plan(old: dict, new: dict) -> bool:
 NOT_DECIDING = ("git_commit", "simgrasp_version")
 
 
-def stale_reasons(old: dict, run: dict, identity: dict) -> list[str]:
+def stale_reasons(old: dict, run: dict, identity: dict, ignore: tuple[str, ...] = NOT_DECIDING) -> list[str]:
     """Why a run folder's results (its config.json, ``old``) are not what ``run`` with ``identity`` would give
     today, in words; [] when a new run of the same command would run under the same conditions.
 
-    The same comparison as :func:`prepare`'s refusal to resume, but for the commit and the package version
-    (:data:`NOT_DECIDING`), so that a committed result is current until its checkpoint, policy code, objects,
-    grasp physics, settings or engine versions change."""
+    The same comparison as :func:`prepare`'s refusal to resume, but for the identity keys in ``ignore``: by
+    default the commit and the package version (:data:`NOT_DECIDING`), so that a committed result is current
+    until its checkpoint, policy code, objects, grasp physics, settings or engine versions change;
+    ``ignore=()`` asks whether :func:`prepare` would resume the folder (a larger count aside)."""
     new_run = json.loads(json.dumps(run))
     if _old_plan(old["run"], new_run):
         return [f"trial plan: alphabetical -> {new_run['trial_plan']}"]
-    mine = None if old.get("identity") is None else {k: v for k, v in old["identity"].items() if k not in NOT_DECIDING}
-    return changes(mine, {k: v for k, v in identity.items() if k not in NOT_DECIDING}) + _diff(old["run"], new_run)
+    mine = None if old.get("identity") is None else {k: v for k, v in old["identity"].items() if k not in ignore}
+    return changes(mine, {k: v for k, v in identity.items() if k not in ignore}) + _diff(old["run"], new_run)
 
 
 def prepare(out_dir: Path, run: dict, command: list[str], identity: dict | None = None, restart: bool = False) -> Path:
