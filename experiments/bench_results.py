@@ -130,6 +130,8 @@ def index_text(results: Path) -> str:
 #: :func:`staleness`'s states: the committed run is today's; it is stale or missing and can be re-run
 #: now; or it waits for its network to be retrained on today's data (re-running it now would be wasted).
 CURRENT, RERUN, WAITS = "current", "re-run", "waits for its model"
+#: :func:`stale_table`'s state of an experiment whose command ``bench`` refuses today (with its message).
+CANNOT = "cannot be built"
 
 
 def _build(name: str, args: list[str]):
@@ -182,8 +184,13 @@ def stale_table(exps: dict[str, list[str]], results: Path) -> tuple[str, list[st
     """The ``--stale`` table (markdown) of experiments ``exps``, and the names it says to re-run now."""
     lines = ["| experiment | state | why |", "|---|---|---|"]
     rerun = []
+    from simgrasp.errors import SimgraspError
+
     for name, args in exps.items():
-        state, why = staleness(name, args, results)
+        try:
+            state, why = staleness(name, args, results)
+        except SimgraspError as exc:  # one experiment that cannot be built (a missing plug-in) hides no other
+            state, why = CANNOT, [str(exc)]
         if state == RERUN:
             rerun.append(name)
         shown = "; ".join(why[:3]) + (f"; and {len(why) - 3} more" if len(why) > 3 else "")

@@ -51,8 +51,9 @@ def test_a_committed_oracle_run_is_current_until_its_physics_changes(experiment,
     ]
     shutil.rmtree(tmp_path / name)
     assert br.staleness(name, exps[name], tmp_path) == (br.RERUN, ["not run yet"])
-    table, rerun = br.stale_table({name: exps[name]}, tmp_path)
+    table, rerun = br.stale_table({name: exps[name], "broken": ["single", "--policy", "nope.py:detect"]}, tmp_path)
     assert rerun == [name] and f"| {name} | {br.RERUN} | not run yet |" in table
+    assert f"| broken | {br.CANNOT} |" in table  # a command bench refuses is a row, not the end of the table
 
 
 @pytest.mark.slow  # builds a real ycb50 run twice
