@@ -209,7 +209,8 @@ def main() -> int:
     ap.add_argument(
         "--rerun-stale",
         action="store_true",
-        help="re-run from scratch the stale and missing runs whose models are current (with NAMES: only those)",
+        help="re-run the stale and missing runs whose models are current, resuming one it left unfinished "
+        "(with NAMES: only those)",
     )
     ap.add_argument(
         "--videos",
