@@ -33,13 +33,15 @@ from simgrasp.nets.checkpoint import load_checkpoint  # noqa: E402
 from simgrasp.nets.evaluate import SPLIT_LABEL, evaluate_checkpoint, held_out_folds, model_label  # noqa: E402
 from simgrasp.nets.latency import run_latency  # noqa: E402
 
-#: The shipped models, in the order of the paper's tables, with the policy name that uses each.
+#: The shipped models, in the order of the paper's tables, with the policy name that uses each.  Their
+#: ``simgrasp train`` recipes live in one place, experiments/train_models.py's MODELS: a card says how to
+#: (re)make a model with :func:`retrain_commands`, never with flags of its own.
 SHIPPED = [
-    ("edinet_rgbd.pt", "EDINet-RGBD", "edinet", "--model edinet --input rgbd"),
-    ("edinet_rgb.pt", "EDINet-RGB", "edinet-rgb", "--model edinet --input rgb"),
-    ("edinet_d.pt", "EDINet-D", "edinet-d", "--model edinet --input d"),
-    ("ggcnn.pt", "GG-CNN-D (as published)", "ggcnn", "--model ggcnn --input d"),
-    ("grconvnet.pt", "GR-ConvNet-RGBD", "grconvnet", "--model grconvnet --input rgbd"),
+    ("edinet_rgbd.pt", "EDINet-RGBD", "edinet"),
+    ("edinet_rgb.pt", "EDINet-RGB", "edinet-rgb"),
+    ("edinet_d.pt", "EDINet-D", "edinet-d"),
+    ("ggcnn.pt", "GG-CNN-D (as published)", "ggcnn"),
+    ("grconvnet.pt", "GR-ConvNet-RGBD", "grconvnet"),
 ]
 
 #: The paper's Cornell results: table 2 (IW, OW at Jaccard 0.25) and table 3 (EDINet-RGBD per threshold).
@@ -173,18 +175,18 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repeats", type=int, default=30, help="latency calls per model")
     args = ap.parse_args(argv)
 
-    # (path, label, policy, flags, shipped); image-wise twins live in models/iw/ under the same names
+    # (path, label, policy, shipped); image-wise twins live in models/iw/ under the same names
     entries = []
-    for fname, label, policy, flags in SHIPPED:
-        entries.append((ROOT / "models" / fname, label, policy, flags, True))
-        entries.append((ROOT / "models" / "iw" / fname, label, None, flags, True))
-    entries += [(Path(e), None, None, None, False) for e in args.extra]
+    for fname, label, policy in SHIPPED:
+        entries.append((ROOT / "models" / fname, label, policy, True))
+        entries.append((ROOT / "models" / "iw" / fname, label, None, True))
+    entries += [(Path(e), None, None, False) for e in args.extra]
 
     scored, cards = [], {}
-    for path, label, policy, flags, shipped in entries:
+    for path, label, policy, shipped in entries:
         if not path.is_file():
             if policy is not None:
-                cards[label] = dict(path=path, policy=policy, flags=flags, ck=None)
+                cards[label] = dict(path=path, policy=policy, ck=None)
             continue
         ck = load_checkpoint(path)
         label = label or model_label(ck.model.to_dict())
@@ -193,7 +195,7 @@ def main(argv: list[str] | None = None) -> int:
         except SimgraspError as exc:
             print(f"rectangle_accuracy: not scored: {exc}", file=sys.stderr)
             if policy is not None:
-                cards[label] = dict(path=path, policy=policy, flags=flags, ck=None, stale=_stale(ck.provenance or {}))
+                cards[label] = dict(path=path, policy=policy, ck=None, stale=_stale(ck.provenance or {}))
             continue
         res = evaluate_checkpoint(args.data, str(path), threads=2)
         ratio = evaluate_checkpoint(args.data, str(path), threads=2, jaw="ratio")
@@ -203,7 +205,7 @@ def main(argv: list[str] | None = None) -> int:
             lat = run_latency([ck.model.name], checkpoints={ck.model.name: str(path)}, repeats=args.repeats, threads=2)[
                 0
             ]
-            cards[label] = dict(path=path, policy=policy, flags=flags, ck=ck, res=res, lat=lat, sgt=sgt)
+            cards[label] = dict(path=path, policy=policy, ck=ck, res=res, lat=lat, sgt=sgt)
         elif label in cards:
             cards[label]["iw"] = res
 
@@ -249,7 +251,7 @@ def main(argv: list[str] | None = None) -> int:
         if c["ck"] is None and c.get("stale"):
             out.append(
                 f"| {label} | - | - | trained on {c['stale']}, not this dataset: not scored here "
-                f"(retrain: `python experiments/train_models.py --only {c['path'].stem}`) |"
+                f"(retrain: `{retrain_commands(_rel(args.data), c['path'].stem, 'object')[0]}`) |"
                 + " |"
                 * (len(THRESHOLDS) - 1)
             )
@@ -257,8 +259,8 @@ def main(argv: list[str] | None = None) -> int:
             out.append(f"| {label} | - | - |" + " not trained yet |" + " |" * (len(THRESHOLDS) - 1))
         elif "iw" not in c:
             out.append(
-                f"| {label} | IW | - | not trained yet: `python experiments/train_models.py --data "
-                f"{_rel(args.data)} --only {c['path'].stem} --split image` |" + " |" * (len(THRESHOLDS) - 1)
+                f"| {label} | IW | - | not trained yet: "
+                f"`{retrain_commands(_rel(args.data), c['path'].stem, 'image')[0]}` |" + " |" * (len(THRESHOLDS) - 1)
             )
     out += [
         "",
@@ -451,15 +453,15 @@ def main(argv: list[str] | None = None) -> int:
         "",
     ]
     for label, c in cards.items():
-        path, policy, flags, ck = c["path"], c["policy"], c["flags"], c["ck"]
+        path, policy, ck = c["path"], c["policy"], c["ck"]
         mc.append(f"## {label}: `models/{path.name}` (`--policy {policy}`)")
         mc.append("")
         if ck is None and c.get("stale"):
             mc += [
                 f"Trained on {c['stale']} (not this dataset, or an earlier generation under its name), so it has no held-out fold "
                 f"in `{_rel(args.data)}` and is not scored here. Retrain it with "
-                f"`python experiments/train_models.py --data {_rel(args.data)} --only {path.stem}` and "
-                f"`--install`.",
+                + " and then ".join(f"`{x}`" for x in retrain_commands(_rel(args.data), path.stem, "object"))
+                + ".",
                 "",
             ]
             continue
@@ -467,8 +469,7 @@ def main(argv: list[str] | None = None) -> int:
             mc += [
                 "Not trained yet. To make it, on the dataset of the first model above:",
                 "",
-                f"    simgrasp train --data {_rel(args.data)} {flags} --split object --out runs/train/{path.stem}",
-                f"    cp runs/train/{path.stem}/best.pt models/{path.name}",
+                *(f"    {x}" for x in retrain_commands(_rel(args.data), path.stem, "object")),
                 "",
             ]
             continue
@@ -501,7 +502,9 @@ def main(argv: list[str] | None = None) -> int:
                 + ", ".join(f"{100 * iw.accuracy[t]:.1f}% at {t:.2f}" for t in THRESHOLDS)
             )
             if iw is not None
-            else f"- image-wise: not trained yet (`simgrasp train ... {flags} --split image --out runs/train/{path.stem}_iw`)",
+            else "- image-wise: not trained yet ("
+            + ", then ".join(f"`{x}`" for x in retrain_commands(_rel(args.data), path.stem, "image"))
+            + ")",
             "- width-aware accuracy (opening within 25% of the label's): "
             + ", ".join(f"{100 * res.accuracy_width[t]:.1f}% at {t:.2f}" for t in THRESHOLDS)
             + f"; mean relative width error of the top grasp {100 * res.mean_width_err:.1f}%",
@@ -520,6 +523,13 @@ def main(argv: list[str] | None = None) -> int:
     (ROOT / "models" / "README.md").write_text(portable("\n".join(mc)))
     print((ROOT / "experiments" / "rectangle_accuracy.md").read_text())
     return 0
+
+
+def retrain_commands(data: str, stem: str, split: str) -> tuple[str, str]:
+    """The training queue's two commands that make ``models/STEM.pt`` (``split`` object) or its image-wise twin
+    ``models/iw/STEM.pt`` (image) on ``data``: train (resumably), then install best.pt with its provenance."""
+    queue = f"python experiments/train_models.py --data {data} --only {stem}"
+    return f"{queue} --split {split}", f"{queue} --install"
 
 
 def _rel(path) -> str:

@@ -267,7 +267,8 @@ def install(items: list[Planned]) -> int:
     return 0 if n else 1
 
 
-def main(argv: list[str] | None = None) -> int:
+def build_parser() -> argparse.ArgumentParser:
+    """The queue's command line (model cards build their retrain commands against it)."""
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--data", default="data/sim2k", help="dataset folder (default data/sim2k)")
     ap.add_argument("--only", help="comma-separated model names (default: all)")
@@ -292,7 +293,11 @@ def main(argv: list[str] | None = None) -> int:
         "disjoint --only lists (docs/training.md)",
     )
     ap.add_argument("--time-steps", type=int, default=3, help="steps timed a model for --list (default 3)")
-    args = ap.parse_args(argv)
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
     only = set(args.only.split(",")) if args.only else None
     items = queue("both" if args.install else args.split, only, args.runs, args.models)
     if args.install:
