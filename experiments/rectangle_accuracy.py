@@ -122,18 +122,9 @@ def _epochs(prov: dict):
 
 
 def training_cost(prov: dict) -> str:
-    """CPU hours and wall time of a checkpoint's training up to it, and the machine (from its provenance)."""
-    m = prov.get("machine") or {}
-    where = (
-        (
-            f"{m.get('node', '?')}, {m.get('machine', '?')}, {m.get('cpus', '?')} CPUs, "
-            f"{m.get('torch_threads', '?')} torch threads, {m.get('device', 'cpu')}"
-        )
-        if m
-        else "this CPU (not recorded)"
-    )
-    cpu = prov.get("cpu_seconds")
-    seen = prov.get("samples_seen")
+    """CPU hours and wall time of a checkpoint's training up to it, the whole run's, where it trained (each
+    kind of machine, with its epochs and CPU hours, when the run was resumed on more than one) and its
+    forward-pass precision (from its provenance; issue 32: compute stated per model)."""
     run = prov.get("run") or {}  # the whole run (experiments/train_models.py --install keeps it)
     whole = (
         f"; the whole run, {run['epochs']} epochs: {run['cpu_seconds'] / 3600:.2f} CPU h, "
@@ -141,13 +132,45 @@ def training_cost(prov: dict) -> str:
         if run.get("cpu_seconds") is not None and run.get("epochs") is not None
         else ""
     )
+    cpu, seen = prov.get("cpu_seconds"), prov.get("samples_seen")
     return (
         (f"{cpu / 3600:.2f} CPU h, " if cpu is not None else "")
         + f"{prov.get('wall_seconds', 0) / 3600:.2f} h wall up to the selected epoch"
         + (f", {seen:,} presentations" if seen else "")
         + whole
-        + f", on {where}"
+        + f", on {_where(run or prov)}"
+        + _precision(run.get("precision") or prov.get("precision"))
     )
+
+
+def _machine_words(m: dict) -> str:
+    isa = f" ({m['isa']})" if m.get("isa") else ""
+    return f"{m.get('cpu') or m.get('machine', '?')}{isa}, {m.get('cpus', '?')} CPUs, {m.get('torch_threads', '?')} torch threads"
+
+
+def _where(prov: dict) -> str:
+    """The machine(s) of a run: each kind with its epochs and CPU hours when there were several."""
+    machines = prov.get("machines") or []
+    if len(machines) > 1:
+        return "; ".join(
+            f"{_machine_words(m)} for {m['epochs']} epochs, {m['cpu_seconds'] / 3600:.2f} CPU h"
+            + (" (recorded as the last machine to write the run)" if m.get("last_writer_only") else "")
+            for m in machines
+        )
+    m = prov.get("machine") or {}
+    return _machine_words(m) if m else "this CPU (not recorded)"
+
+
+def _precision(p: dict | None) -> str:
+    if not p:
+        return ", fp32 (precision not recorded: a run from before the choice was)"
+    chosen = {"bf16": "bf16 autocast", "fp32": "fp32 channels-last"}.get(p.get("chosen"), str(p.get("chosen")))
+    why = (
+        f" (--precision {p.get('asked')}: the CPU computes bf16 natively)"
+        if p.get("asked") == "auto" and p.get("chosen") == "bf16"
+        else f" (--precision {p.get('asked')})"
+    )
+    return f", {chosen}{why}"
 
 
 def write_curve(path: Path, ck) -> Path | None:

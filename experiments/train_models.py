@@ -237,7 +237,17 @@ def plan(
 
 #: What the installed checkpoint keeps of its whole run (last.pt's provenance) beside best.pt's own
 #: (which stops at the chosen epoch): the compute a model card states, and the full curve.
-RUN_TOTALS = ("epochs", "samples_seen", "wall_seconds", "cpu_seconds", "machine", "precision", "resumed_with", "curve")
+RUN_TOTALS = (
+    "epochs",
+    "samples_seen",
+    "wall_seconds",
+    "cpu_seconds",
+    "machine",
+    "machines",
+    "precision",
+    "resumed_with",
+    "curve",
+)
 
 
 def install(items: list[Planned]) -> int:

@@ -15,7 +15,7 @@ from simgrasp.data.splits import dataset_split
 from simgrasp.errors import SimgraspError
 from simgrasp.grasp.metric import max_iou
 from simgrasp.nets import train as train_mod
-from simgrasp.nets.checkpoint import load_checkpoint
+from simgrasp.nets.checkpoint import load_checkpoint, save_checkpoint
 from simgrasp.nets.detector import Detector
 from simgrasp.nets.evaluate import evaluate_checkpoint, evaluate_net
 from simgrasp.nets.registry import build_model
@@ -254,3 +254,47 @@ def test_eval_fold_all_scores_a_dataset_the_checkpoint_was_not_trained_on(data, 
     # its own training data is refused: --fold all is for data it has not seen
     with pytest.raises(SimgraspError, match="was trained on"):
         evaluate_checkpoint(str(data), str(run / "best.pt"), fold="all")
+
+
+def test_a_run_resumed_on_another_cpu_records_each_machine_with_its_own_epochs_and_cpu_time(
+    data, tmp_path, monkeypatch
+):
+    """The brief's machines change between sessions: a model card must state every CPU that trained the
+    model and what it cost there, not only the last one's (issue 32: compute stated per model)."""
+
+    def cfg(epochs):
+        return TrainConfig(
+            data=str(data), out=str(tmp_path / "r"), size=SIZE, epochs=epochs, batch_size=8,
+            fractions=(0.6, 0.2, 0.2), threads=1, seed=5, precision="fp32",
+        )  # fmt: skip
+
+    here = train_mod._machine()
+    train(cfg(2), progress=False)
+    monkeypatch.setattr(train_mod, "_machine", lambda: {**here, "cpu": "Other CPU", "isa": "avx2"})
+    train(cfg(3), progress=False)
+    prov = load_checkpoint(tmp_path / "r" / "last.pt").provenance
+    runs = prov["machines"]
+    assert [(m["cpu"], m["isa"], m["epochs"]) for m in runs] == [
+        (here["cpu"], here["isa"], 2),
+        ("Other CPU", "avx2", 1),
+    ]
+    assert all(m["cpu_seconds"] > 0 for m in runs)
+    assert sum(m["cpu_seconds"] for m in runs) == pytest.approx(prov["cpu_seconds"])
+    assert prov["machine"]["cpu"] == "Other CPU"  # the last one, as before
+    # back on the first kind: its entry grows, no third one
+    monkeypatch.setattr(train_mod, "_machine", lambda: here)
+    train(cfg(4), progress=False)
+    runs = load_checkpoint(tmp_path / "r" / "last.pt").provenance["machines"]
+    assert [(m["cpu"], m["epochs"]) for m in runs] == [(here["cpu"], 3), ("Other CPU", 1)]
+
+
+def test_a_run_from_before_machines_were_kept_counts_its_epochs_to_the_machine_it_names(data, tmp_path):
+    cfg = dict(data=str(data), out=str(tmp_path / "r"), size=SIZE, batch_size=8, fractions=(0.6, 0.2, 0.2), threads=1)
+    train(TrainConfig(epochs=1, **cfg), progress=False)
+    last = tmp_path / "r" / "last.pt"
+    ck = load_checkpoint(last)
+    del ck.provenance["machines"]
+    save_checkpoint(last, ck)
+    train(TrainConfig(epochs=2, **cfg), progress=False)
+    runs = load_checkpoint(last).provenance["machines"]
+    assert [(m["epochs"], m.get("last_writer_only")) for m in runs] == [(2, True)]

@@ -266,6 +266,26 @@ def _machine() -> dict:
     }
 
 
+#: What tells one kind of machine from another in a run's cost (provenance ``machines``): the CPU and
+#: its instruction set decide the speed (and, with ``--precision``, whether bf16 is native), the cores
+#: and torch threads how much of it the run had.
+MACHINE_KIND = ("cpu", "isa", "cpus", "torch_threads")
+
+
+def _tally(machines: list[dict], machine: dict, epoch_cpu: float) -> list[dict]:
+    """``machines`` (provenance ``machines``: each kind of machine that trained the run, its epochs and CPU
+    seconds) with one epoch of ``epoch_cpu`` CPU s on ``machine`` added.  An epoch counts whole to the
+    machine that finished it (the part of it done before a resume, elsewhere, included)."""
+    kind = {k: machine.get(k) for k in MACHINE_KIND}
+    out = [dict(m) for m in machines]
+    for m in out:
+        if {k: m.get(k) for k in MACHINE_KIND} == kind:
+            m["epochs"] += 1
+            m["cpu_seconds"] += epoch_cpu
+            return out
+    return out + [{**kind, "epochs": 1, "cpu_seconds": epoch_cpu}]
+
+
 def _score(select: str, val) -> tuple[float, float]:
     """(primary, secondary) validation score of ``select``, both larger-is-better."""
     werr = val.mean_width_err
@@ -354,6 +374,7 @@ def train(
     best_score: tuple[float, float] = (-math.inf, -math.inf)
     command = command or " ".join(sys.argv)
     resumed_with: list[str] = []
+    machines: list[dict] = []  # each kind of machine that trained this run: its epochs and CPU seconds
     precision = {"chosen": cfg.precision, "asked": asked, "native_bf16": native_bf16()}
     step0, part = 0, {}  # batches of epoch ``start`` done, and that epoch's sums and times so far
     if ck is not None and prev is not None:
@@ -381,6 +402,12 @@ def train(
         best_score = tuple(tr["best_score"]) if "best_score" in tr else (best_acc, -float(tr["best_loss"]))
         wall = float(ck.provenance.get("wall_seconds", 0.0))
         cpu = float(ck.provenance.get("cpu_seconds", 0.0))
+        machines = [dict(m) for m in ck.provenance.get("machines", [])]
+        if not machines and start:
+            # a run begun before machines were kept: only the last machine to write it is known, so its
+            # epochs so far are counted to that machine and marked as such
+            seen = {k: (ck.provenance.get("machine") or {}).get(k) for k in MACHINE_KIND}
+            machines = [{**seen, "epochs": start, "cpu_seconds": cpu, "last_writer_only": True}]
         resumed_with = list(ck.provenance.get("resumed_with", [])) + [command]
         command = ck.provenance.get("command", command)  # the command that started the run
         # the checkpoint's curve at full precision (log.csv rounds to 6 digits); a run from before it: the csv
@@ -396,6 +423,7 @@ def train(
     out.mkdir(parents=True, exist_ok=True)
     (out / "config.json").write_text(json.dumps(portable_config(cfg), indent=2))
 
+    here = _machine()
     provenance = {
         "train_config": portable_config(cfg),
         "command": command,
@@ -417,7 +445,7 @@ def train(
         "seed": cfg.seed,
         "git_commit": _git_commit(),
         "torch": str(torch.__version__),
-        "machine": _machine(),
+        "machine": here,
         "planned_epochs": epochs,
     }
     base: dict[str, Any] = dict(
@@ -505,8 +533,9 @@ def train(
             improved = score > best_score
             if improved:
                 best_score, best_acc = score, acc
-            wall += wall0 + time.perf_counter() - t0
-            cpu += cpu0 + time.process_time() - c0
+            epoch_wall, epoch_cpu = wall0 + time.perf_counter() - t0, cpu0 + time.process_time() - c0
+            wall += epoch_wall
+            cpu += epoch_cpu
             row = {
                 "epoch": epoch + 1,
                 "samples_seen": (epoch + 1) * len(train_ds),
@@ -521,11 +550,13 @@ def train(
                 "val_acc_width": val.accuracy_width[0.25],
                 "val_width_err": val.mean_width_err,
                 "best": int(improved),
-                "seconds": wall0 + time.perf_counter() - t0,
-                "cpu_seconds": cpu0 + time.process_time() - c0,
+                "seconds": epoch_wall,
+                "cpu_seconds": epoch_cpu,
             }
             log.append(row)
+            machines = _tally(machines, here, epoch_cpu)
             provenance.update(
+                machines=machines,
                 epochs=epoch + 1,
                 wall_seconds=wall,
                 cpu_seconds=cpu,
