@@ -4,6 +4,7 @@
     python experiments/bench_results.py --list
     python experiments/bench_results.py --stale          # which committed runs today's code would not reproduce
     python experiments/bench_results.py --rerun-stale --workers 2   # re-run those whose models are current
+    python experiments/bench_results.py --report-only NAME ...      # today's report of a run made here, exported
 
 Each experiment (experiments/configs/bench.json) runs into runs/experiments/NAME
 (resumable: start the same command again after an interruption), then the
@@ -19,6 +20,9 @@ commit), and, for a network, whether the shipped checkpoint was trained on today
 ``--rerun-stale`` re-runs the stale and the missing runs whose checkpoints are current, in the order of
 experiments/configs/bench.json (a run folder of other conditions is started again; one this command left
 unfinished, with the same code and commit, is resumed), and leaves those that wait for a retrained model.
+``--report-only NAME ...`` runs nothing: it writes each run's report again with today's report code
+(``simgrasp bench report``) from its folder in runs/experiments/ on this machine, where the film states
+are (so no trial is re-simulated), and exports it again: for a report defect fixed after the run.
 """
 
 from __future__ import annotations
@@ -198,7 +202,7 @@ def stale_table(exps: dict[str, list[str]], results: Path) -> tuple[str, list[st
     return "\n".join(lines) + "\n", rerun
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("names", nargs="*")
     ap.add_argument("--workers", type=int, default=2)
@@ -219,13 +223,18 @@ def main() -> int:
         help="films of replayed example trials in each report (default: the report's own bound; 0: "
         "none, e.g. for clutter runs whose replays take long)",
     )
-    a = ap.parse_args()
+    ap.add_argument(
+        "--report-only",
+        action="store_true",
+        help="run nothing: write the named runs' reports again from their folders in runs/experiments/ and export them",
+    )
+    a = ap.parse_args(argv)
     exps = json.loads(CONFIGS.read_text())["experiments"]
     unknown = [n for n in a.names if n not in exps]
     if unknown:
         print(f"unknown experiment {unknown[0]!r} (see --list)", file=sys.stderr)
         return 2
-    if a.list or not (a.names or a.stale or a.rerun_stale):
+    if a.list or not (a.names or a.stale or a.rerun_stale or a.report_only):
         print("\n".join(f"{k}: simgrasp bench {' '.join(v)}" for k, v in exps.items()))
         return 0
     import os
@@ -233,6 +242,25 @@ def main() -> int:
     from simgrasp.cli import main as cli
 
     os.chdir(ROOT)  # relative paths in the configs (examples/...) are relative to the checkout
+    if a.report_only:
+        missing = [n for n in a.names if not (RUNS / n / "config.json").is_file()]
+        if missing or not a.names:
+            print(
+                f"--report-only: no run folder {RUNS / missing[0]} on this machine (the committed copy has no "
+                "film states): re-run it instead"
+                if missing
+                else "--report-only needs the names of the runs",
+                file=sys.stderr,
+            )
+            return 2
+        for name in a.names:
+            rc = cli(["bench", "report", str(RUNS / name)])
+            if rc:
+                return rc
+            export(RUNS / name, ROOT / "experiments" / "results" / name)
+            print(f"exported {name} -> experiments/results/{name}")
+        write_index(ROOT / "experiments" / "results")
+        return 0
     names = a.names
     if a.stale or a.rerun_stale:
         table, names = stale_table({n: exps[n] for n in (a.names or exps)}, ROOT / "experiments" / "results")

@@ -62,3 +62,34 @@ def test_single_and_clutter_ceilings(results):
     assert "grasp success 8/10 (80.0 %), declutter 50.0 %" in line
     # a different seed is not the same trials
     assert "no committed ceiling" in ceiling_ref.ceiling_lines({**single, "seed": 1, "policy": {"kind": "x"}}, "x")[0]
+
+
+def test_a_vgn_run_is_set_beside_the_ceiling_of_its_own_scenes_and_carrier(results):
+    """Defect: SAME lacked the preset's scene, workspace and carrier, so a vgn-pile run with the arm was set
+    beside the packed scenes' ceiling or the floating hand's, whichever folder sorted first, and called
+    "the same trials"."""
+    pile = {
+        **RUN,
+        "protocol": "clutter",
+        "mus": None,
+        "mu": 0.4,
+        "episodes": 100,
+        "n_objects": 5,
+        "preset": "vgn-pile",
+        "scene": "pile",
+        "workspace": 0.3,
+    }
+    packed = {**pile, "preset": "vgn-packed", "scene": "packed"}
+    floating = {**pile, "carrier": "floating"}
+    for name, run, ok in [("a-packed", packed, 1), ("b-floating", floating, 2), ("c-pile", pile, 3)]:
+        _commit(
+            results,
+            name,
+            {**run, "policy": {"kind": "ceiling"}},
+            {"total": {"successes": ok, "attempts": 10, "grasp_success_rate": ok / 10, "declutter_rate": 0.5}},
+        )
+    for run, want in [(pile, "c-pile"), (packed, "a-packed"), (floating, "b-floating")]:
+        assert ceiling_ref.find_ceiling({**run, "policy": {"kind": "network"}})[0] == want
+    # another hand, or the fingers closed by force, are other conditions: not the same ceiling either
+    assert ceiling_ref.find_ceiling({**pile, "embodiment": "robotiq_2f85", "policy": {"kind": "network"}}) is None
+    assert ceiling_ref.find_ceiling({**pile, "close": {"mode": "force"}, "policy": {"kind": "network"}}) is None

@@ -73,3 +73,12 @@ def test_a_rerun_resumes_its_own_interrupted_folder_and_restarts_another(experim
     cfg["identity"] = dict(b.identity, git_commit="0" * 40)
     (tmp_path / name / "config.json").write_text(json.dumps(cfg))
     assert not br.resumable(name, exps[name])  # bench refuses another commit's folder: started again
+
+
+def test_report_only_refuses_a_run_with_no_folder_here_and_exports_nothing(experiment, tmp_path, monkeypatch, capsys):
+    br = experiment("bench_results")
+    monkeypatch.setattr(br, "RUNS", tmp_path)
+    monkeypatch.setattr(br, "export", lambda *a: pytest.fail("exported"))
+    assert br.main(["--report-only", "single-oracle"]) == 2
+    assert "no run folder" in capsys.readouterr().err
+    assert br.main(["--report-only"]) == 2

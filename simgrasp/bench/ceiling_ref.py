@@ -3,9 +3,10 @@
 Every report prints the benchmark's measured upper bound (the ceiling oracle,
 ``--policy oracle``) next to its own result when a committed ceiling run of the
 same trials exists in ``experiments/results/`` (``python experiments/bench_results.py
-single-oracle`` and the like): the same trial specs (:data:`SAME`) and the same conditions the trials
-ran under (:data:`SAME_CONDITIONS`: grasp force, grasp depth, island sleeping, and the sensor model:
-camera, depth noise, calibration error).  A run on other settings says which setting differs, or
+single-oracle`` and the like): the same trial specs (:data:`SAME`: with a clutter preset's scenes,
+workspace and carrier) and the same conditions the trials ran under (:data:`SAME_CONDITIONS`: grasp
+force, grasp depth, island sleeping, the robot and its closing, and the sensor model: camera, depth
+noise, calibration error).  A run on other settings says which setting differs, or
 that no ceiling of its trials is committed.
 """
 
@@ -16,7 +17,9 @@ from pathlib import Path
 
 import simgrasp
 
-#: Run-config fields that must agree for the ceiling to be "the same trials" (the trial specs).
+#: Run-config fields that must agree for the ceiling to be "the same trials" (the trial specs): with a
+#: clutter preset's scene kind, workspace and carrier (a vgn-pile run with the arm is not the packed
+#: scenes' or the floating hand's; absent: the arm and the protocol's own scenes) and the trial plan.
 SAME = (
     "protocol",
     "objects",
@@ -30,14 +33,30 @@ SAME = (
     "width",
     "max_consecutive_failures",
     "attempts_factor",
+    "trial_plan",
+    "preset",
+    "scene",
+    "workspace",
+    "carrier",
 )
 #: Run-config fields of the conditions the trials ran under, which must agree too: a run with another
-#: sensor or hand setting is not set beside a ceiling made without it.  ``grasp_depth`` is compared only
-#: where both configs record it (ceiling runs made before it was recorded planned their own depth).
-SAME_CONDITIONS = ("grasp_force", "sleep", "sensor", "grasp_depth")
+#: sensor, robot or hand setting is not set beside a ceiling made without it.  ``grasp_depth`` is
+#: compared only where both configs record it (ceiling runs made before it was recorded planned their
+#: own depth); ``embodiment`` and ``close`` are recorded only when not the default (the Panda with the
+#: Franka Hand, position-controlled closing).
+SAME_CONDITIONS = ("grasp_force", "sleep", "sensor", "grasp_depth", "embodiment", "close")
 #: Absent in configs of runs made without these (recorded only when on or once they existed).
 _ONLY_IF_BOTH = frozenset({"grasp_depth"})
 _OFF_WHEN_ABSENT = {"sleep": False}
+
+
+def _show(v: object) -> str:
+    """A condition's value in a refusal: a hand's close settings by their mode, absent as the default."""
+    if v is None:
+        return "default"
+    if isinstance(v, dict) and "mode" in v:
+        return str(v["mode"])
+    return str(v)
 
 
 def results_dir() -> Path:
@@ -51,7 +70,9 @@ def condition_differences(ceiling: dict, run: dict) -> list[str]:
         a, b = ceiling.get(k, _OFF_WHEN_ABSENT.get(k)), run.get(k, _OFF_WHEN_ABSENT.get(k))
         if a == b or (k in _ONLY_IF_BOTH and (a is None or b is None)):
             continue
-        if isinstance(a, dict) and isinstance(b, dict):  # the sensor: name the parts that differ
+        if k != "sensor":
+            out.append(f"{k} {_show(a)} vs {_show(b)}")
+        elif isinstance(a, dict) and isinstance(b, dict):  # the sensor: name the parts that differ
             out += [
                 f"{k} {sub} {a.get(sub)} vs {b.get(sub)}"
                 for sub in sorted(set(a) | set(b))
