@@ -20,9 +20,10 @@ commit), and, for a network, whether the shipped checkpoint was trained on today
 ``--rerun-stale`` re-runs the stale and the missing runs whose checkpoints are current, in the order of
 experiments/configs/bench.json (a run folder of other conditions is started again; one this command left
 unfinished, with the same code and commit, is resumed), and leaves those that wait for a retrained model.
-``--report-only NAME ...`` runs nothing: it writes each run's report again with today's report code
-(``simgrasp bench report``) from its folder in runs/experiments/ on this machine, where the film states
-are (so no trial is re-simulated), and exports it again: for a report defect fixed after the run.
+``--report-only NAME ...`` runs nothing: it counts each run's trials again and writes its report with
+today's summary and report code (``simgrasp bench report --resummarize``) from its folder in
+runs/experiments/ on this machine, where the film states are (so no trial is re-simulated), and exports
+it again: for a summary or report defect fixed after the run.
 """
 
 from __future__ import annotations
@@ -254,7 +255,7 @@ def main(argv: list[str] | None = None) -> int:
             )
             return 2
         for name in a.names:
-            rc = cli(["bench", "report", str(RUNS / name)])
+            rc = cli(["bench", "report", "--resummarize", str(RUNS / name)])
             if rc:
                 return rc
             export(RUNS / name, ROOT / "experiments" / "results" / name)

@@ -110,6 +110,15 @@ def test_both_success_rules_are_summed_and_unrecorded_ones_said():
     assert t["n_start"] == 10 and t["vgn_declutter_rate"] == pytest.approx(3 / 10)
 
 
+def test_an_attempt_never_executed_is_a_failure_by_both_rules_not_an_unrecorded_one():
+    """Defect: a grasp outside the workspace (refused before any motion, so no VGN reading) was reported as
+    "made before it was recorded", and VGN's GSR had one attempt fewer than ours."""
+    ep = clutter_episode(0, [True, False], [True, None], n=5)
+    ep["attempt_log"][1].update(ik_failure=True, error="grasp at (0.443, -0.161) is outside the workspace")
+    t = _summary([ep], "--protocol", "vgn-pile")["total"]
+    assert (t["vgn_successes"], t["vgn_recorded"], t["vgn_not_recorded"]) == (1, 2, 0)
+
+
 def test_wilson_interval_known_answers():
     from simgrasp.bench.summary import wilson
 

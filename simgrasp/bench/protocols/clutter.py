@@ -288,9 +288,15 @@ DERIVED_KEYS = frozenset({"n_start", "first_attempts", "first_successes", "vgn_r
 
 def vgn_success(a: dict) -> bool | None:
     """VGN's success rule for one attempt record (``extra["vgn_success"]``, the executor's reading of VGN's
-    ``check_success``: after the lift the fingers touch an object and the gap is over 10 % of the stroke);
-    None where the record has none (attempts made before the executor recorded it)."""
-    v = (a.get("extra") or {}).get("vgn_success")
+    ``check_success``: after the lift the fingers touch an object and the gap is over 10 % of the stroke).
+    An attempt refused before any motion (a grasp outside the workspace or out of the arm's reach: an IK
+    failure or an error, and no execution record) grasped nothing: a failure by VGN's rule as by ours, so
+    both rates share one denominator.  None where an executed attempt's record has no reading (attempts
+    made before the executor recorded it)."""
+    extra = a.get("extra") or {}
+    v = extra.get("vgn_success")
+    if v is None and not extra and (a.get("ik_failure") or a.get("error")):
+        return False
     return None if v is None else bool(v)
 
 
