@@ -237,7 +237,7 @@ def main(argv: list[str] | None = None) -> int:
     cmd = "python experiments/rectangle_accuracy.py " + " ".join(argv if argv is not None else sys.argv[1:])
     th = "".join(f" {t:.2f} |" for t in THRESHOLDS)
     sep = "|---|---|---|" + "---|" * len(THRESHOLDS)
-    order = {lab: k for k, (_, lab, _, _) in enumerate(SHIPPED)}
+    order = {lab: k for k, (_, lab, _) in enumerate(SHIPPED)}
     scored.sort(key=lambda e: (order.get(e["label"], 99), SPLIT_LABEL[e["res"].split] != "OW"))
     jaw = next((e["res"].decode.get("jaw_length") for e in scored if e["res"].decode.get("jaw_length")), None)
     unl = {e["res"].n_unlabelled for e in scored}
