@@ -57,5 +57,18 @@ def test_the_report_counts_every_attempt_of_the_committed_runs(experiment, tmp_p
         s = json.loads((RES / r / "summary.json").read_text())
         n = s["total"]["attempts"] if "attempts" in s["total"] else s["total"]["trials"]
         assert f"| {r} | {n} |" in text
-    assert "| single-ggcnn-ycb50 | 500 | not recorded | not recorded | - |" in text  # made before a5cdb1f
     assert hc.main(["--runs", "no-such-run", "--out", str(tmp_path / "x.md")]) == 2
+
+
+def test_a_run_made_before_the_contact_fields_reads_not_recorded(experiment, tmp_path, monkeypatch):
+    """A committed run of a commit before a5cdb1f has no contact fields: its row says so, not 0 contacts (the
+    committed single-ggcnn-ycb50 was such a run until its re-run; a synthetic one keeps the case tested)."""
+    hc = experiment("hand_contacts")
+    (tmp_path / "single-old").mkdir()
+    recs = [{"id": f"x-p{i:02d}", "object": "x", "success": True, "extra": {}} for i in range(3)]
+    (tmp_path / "single-old" / "trials.jsonl").write_text("".join(json.dumps(r) + "\n" for r in recs))
+    (tmp_path / "single-old" / "summary.json").write_text(json.dumps({"total": {"trials": 3}}))
+    monkeypatch.setattr(hc, "RESULTS", tmp_path)
+    out = tmp_path / "hc.md"
+    assert hc.main(["--runs", "single-old", "--out", str(out)]) == 0
+    assert "| single-old | 3 | not recorded | not recorded | - |" in out.read_text()
