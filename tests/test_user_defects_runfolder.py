@@ -122,7 +122,16 @@ def test_committed_runs_keep_their_plan():
     for replay and report."""
     from simgrasp.bench.protocols import run_config, single
 
-    run_dir = ROOT / "experiments" / "results" / "single-geometric"
+    # a committed single-object run still on the alphabetical plan (they are re-made one by one, so the
+    # test takes whichever is left; single-geometric was the one until it was re-run)
+    old = [
+        d
+        for d in sorted((ROOT / "experiments" / "results").glob("single-*"))
+        if (d / "trials.jsonl").is_file() and "trial_plan" not in json.loads((d / "config.json").read_text())["run"]
+    ]
+    if not old:
+        pytest.skip("no committed run of the alphabetical plan is left")
+    run_dir = old[0]
     cfg = run_config(json.loads((run_dir / "config.json").read_text())["run"])
     assert cfg.params.trial_plan is None
     specs = single.specs(cfg, cfg.context())
