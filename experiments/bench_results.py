@@ -258,9 +258,7 @@ def main(argv: list[str] | None = None) -> int:
             rc = cli(["bench", "report", "--resummarize", str(RUNS / name)])
             if rc:
                 return rc
-            export(RUNS / name, ROOT / "experiments" / "results" / name)
-            print(f"exported {name} -> experiments/results/{name}")
-        write_index(ROOT / "experiments" / "results")
+            publish(name)
         return 0
     names = a.names
     if a.stale or a.rerun_stale:
@@ -277,12 +275,17 @@ def main(argv: list[str] | None = None) -> int:
         rc = cli(["bench", *exps[name], "--workers", str(a.workers), "--out", str(run), *videos, *restart])
         if rc:
             return rc
-        export(run, ROOT / "experiments" / "results" / name)
-        print(f"exported {name} -> experiments/results/{name}")
-        write_index(ROOT / "experiments" / "results")
-        for skipped in write_analyses():
-            print(f"{skipped}.py: not regenerated (a run it reads is missing)", file=sys.stderr)
+        publish(name)
     return 0
+
+
+def publish(name: str) -> None:
+    """Export a run made in runs/experiments/NAME, then the index and the analyses that read it."""
+    export(RUNS / name, ROOT / "experiments" / "results" / name)
+    print(f"exported {name} -> experiments/results/{name}")
+    write_index(ROOT / "experiments" / "results")
+    for skipped in write_analyses():
+        print(f"{skipped}.py: not regenerated (a run it reads is missing)", file=sys.stderr)
 
 
 if __name__ == "__main__":
